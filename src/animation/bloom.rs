@@ -1,0 +1,103 @@
+//! The `bloom` clip (paper §3.1): each petal moves from bud G1 through about-to-open G2 to full
+//! bloom G3 by linear interpolation of its control points, in two phases.
+//!
+//! A Bezier surface is linear in its control points, so with the bud as the base mesh and
+//! targets ΔG2 = G2 − G1, ΔG3 = G3 − G1 (tessellated on one grid), the weights
+//! phase 1: (w2, w3) = (s, 0) and phase 2: (w2, w3) = (1 − s, s) reproduce the interpolated
+//! control points exactly; both are linear in time, so LINEAR keys at t1, t2, t3 suffice.
+//! Each whorl further in lags by `whorl_lag_s`, and each petal by a seeded jitter, so the outer
+//! whorl leads.
+
+use super::{Clip, Interpolation, Track, TrackValues};
+use crate::species::SpeciesTable;
+use rand::{Rng, SeedableRng};
+
+/// Name of the clip.
+pub const CLIP: &str = "bloom";
+
+/// Times (t1, t2, t3) at which one petal leaves the bud, is about to open, and is in full bloom.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PetalSchedule {
+    pub bud: f64,
+    pub opening: f64,
+    pub bloom: f64,
+}
+
+impl PetalSchedule {
+    /// Morph weights (w_opening, w_bloom) at time t: piecewise linear, held outside [t1, t3].
+    pub fn weights(&self, t: f64) -> [f64; 2] {
+        if t <= self.bud {
+            [0.0, 0.0]
+        } else if t < self.opening {
+            [(t - self.bud) / (self.opening - self.bud), 0.0]
+        } else if t < self.bloom {
+            let s = (t - self.opening) / (self.bloom - self.opening);
+            [1.0 - s, s]
+        } else {
+            [0.0, 1.0]
+        }
+    }
+}
+
+/// The schedule of every petal, `[whorl][petal]`, from the table's timing and seed.
+pub fn schedules(table: &SpeciesTable) -> Vec<Vec<PetalSchedule>> {
+    let timing = &table.flower.bloom;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(table.seed ^ 0xb100_u64);
+    table
+        .flower
+        .whorls
+        .iter()
+        .enumerate()
+        .map(|(w, whorl)| {
+            (0..whorl.count)
+                .map(|_| {
+                    let jitter = if timing.petal_jitter_s > 0.0 { rng.gen_range(0.0..timing.petal_jitter_s) } else { 0.0 };
+                    let lag = w as f64 * timing.whorl_lag_s + jitter;
+                    PetalSchedule { bud: timing.bud_s + lag, opening: timing.opening_s + lag, bloom: timing.bloom_s + lag }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The `bloom` clip: one LINEAR weights track per petal node `petal.<whorl>.<i>`.
+pub fn clip(table: &SpeciesTable) -> Clip {
+    let mut tracks = Vec::new();
+    for (w, whorl) in schedules(table).into_iter().enumerate() {
+        for (i, s) in whorl.into_iter().enumerate() {
+            let mut times = Vec::new();
+            let mut values = Vec::new();
+            // A key at 0 holds the bud until t1; it is needed only when t1 > 0.
+            let keys = [0.0, s.bud, s.opening, s.bloom];
+            for (k, t) in keys.into_iter().enumerate() {
+                if k == 0 && s.bud <= 0.0 {
+                    continue;
+                }
+                times.push(t as f32);
+                values.extend(s.weights(t).map(|x| x as f32));
+            }
+            tracks.push(Track {
+                target: format!("petal.{w}.{i}"),
+                times,
+                values: TrackValues::Weights { per_key: 2, values },
+                interpolation: Interpolation::Linear,
+            });
+        }
+    }
+    Clip { name: CLIP.to_string(), tracks }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_follow_the_two_phases() {
+        let s = PetalSchedule { bud: 1.0, opening: 3.0, bloom: 4.0 };
+        assert_eq!(s.weights(0.5), [0.0, 0.0]);
+        assert_eq!(s.weights(2.0), [0.5, 0.0]);
+        assert_eq!(s.weights(3.0), [1.0, 0.0]);
+        assert_eq!(s.weights(3.25), [0.75, 0.25]);
+        assert_eq!(s.weights(9.0), [0.0, 1.0]);
+    }
+}

@@ -1,0 +1,136 @@
+//! The pipeline driver: species table → geometry → animation → scene → glTF writer → file.
+//! One function per step, called in order by [`plant_scene`]; [`build_all`] runs it for each
+//! requested species, keeps going past a failed one, and writes each file atomically (temporary
+//! file, then rename) so a failed build never leaves a half-written or clobbered `.glb`.
+
+use crate::animation::bloom;
+use crate::geometry::bezier::Resolution;
+use crate::geometry::plant;
+use crate::scene::{self, Scene};
+use crate::species::{self, SpeciesTable, TableError};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What to build and where; built by the CLI or directly by tests.
+#[derive(Clone, Debug)]
+pub struct BuildConfig {
+    /// Species names (tables in `species_dir`) or paths to table files; empty = every table
+    /// in `species_dir`.
+    pub inputs: Vec<String>,
+    /// Folder of the bundled tables (default `species/`).
+    pub species_dir: PathBuf,
+    /// Folder the `.glb` files go to (default `out/`).
+    pub out_dir: PathBuf,
+    /// Tessellation of every petal and leaf patch.
+    pub resolution: Resolution,
+}
+
+impl Default for BuildConfig {
+    fn default() -> Self {
+        BuildConfig {
+            inputs: Vec::new(),
+            species_dir: PathBuf::from("species"),
+            out_dir: PathBuf::from("out"),
+            resolution: Resolution::default(),
+        }
+    }
+}
+
+/// Why one species could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error(transparent)]
+    Table(#[from] TableError),
+    #[error("{file}: {message}")]
+    Output { file: PathBuf, message: String },
+    #[error("{0}")]
+    Input(String),
+}
+
+/// One species built.
+#[derive(Clone, Debug)]
+pub struct Built {
+    pub name: String,
+    pub output: PathBuf,
+    pub bytes: usize,
+    pub seconds: f64,
+}
+
+/// The tables to build: each input as a bundled species name or a path to a JSON table.
+pub fn resolve_inputs(config: &BuildConfig) -> Result<Vec<PathBuf>, BuildError> {
+    if config.inputs.is_empty() {
+        let dir = &config.species_dir;
+        let entries = std::fs::read_dir(dir)
+            .map_err(|e| BuildError::Input(format!("{}: cannot list species tables: {e}", dir.display())))?;
+        let mut tables: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json") && p.file_stem().is_some_and(|s| s != "schema"))
+            .collect();
+        tables.sort();
+        if tables.is_empty() {
+            return Err(BuildError::Input(format!("{}: no species tables (*.json) found", dir.display())));
+        }
+        return Ok(tables);
+    }
+    config
+        .inputs
+        .iter()
+        .map(|input| {
+            let as_path = PathBuf::from(input);
+            if input.ends_with(".json") || input.contains(std::path::MAIN_SEPARATOR) {
+                Ok(as_path)
+            } else {
+                let bundled = config.species_dir.join(format!("{input}.json"));
+                if bundled.exists() {
+                    Ok(bundled)
+                } else {
+                    Err(BuildError::Input(format!(
+                        "{input}: no such species (looked for {}); give a species name or a path to a .json table",
+                        bundled.display()
+                    )))
+                }
+            }
+        })
+        .collect()
+}
+
+/// The species' name: its table's file stem.
+pub fn species_name(table_path: &Path) -> String {
+    table_path.file_stem().map_or_else(|| "plant".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The whole pipeline for one table, in order:
+/// geometry first (animation tracks name the organs it places), then the clips, then the
+/// scene that binds meshes, nodes and clips together.
+pub fn plant_scene(name: &str, table: &SpeciesTable, resolution: Resolution) -> Scene {
+    let geometry = plant::grow(table, resolution);
+    let clips = vec![bloom::clip(table)];
+    scene::compose(name, table, &geometry, clips)
+}
+
+/// Loads, builds and writes one species.
+pub fn build_one(table_path: &Path, config: &BuildConfig) -> Result<Built, BuildError> {
+    let started = Instant::now();
+    let name = species_name(table_path);
+    let table = species::load(table_path)?;
+    let scene = plant_scene(&name, &table, config.resolution);
+    let output = config.out_dir.join(format!("{name}.glb"));
+    let bytes = crate::gltf_writer::to_glb(&scene)
+        .map_err(|e| BuildError::Output { file: output.clone(), message: e.to_string() })?;
+    write_atomically(&output, &bytes)?;
+    Ok(Built { name, output, bytes: bytes.len(), seconds: started.elapsed().as_secs_f64() })
+}
+
+/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), BuildError> {
+    let fail = |e: std::io::Error| BuildError::Output { file: path.to_path_buf(), message: e.to_string() };
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(fail)?;
+    }
+    let tmp = path.with_extension(format!("glb.tmp{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(fail)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        fail(e)
+    })
+}

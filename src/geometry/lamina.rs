@@ -1,0 +1,198 @@
+//! Places the 16 control points of a petal or leaf blade from its table shape (paper §2, Fig. 2).
+//!
+//! Rows P00–P03 merge into the base point and P30–P33 into the tip. The edge columns (j = 0, 3)
+//! carry the outline; the paper puts P20/P23 at the widest points and P10/P13 where the edge is
+//! flattest. Taken literally that puts control points (off the surface) where on-surface points
+//! belong, so the blade would not be as wide as the table says. Instead the edge's two inner
+//! control points are solved for so that the *surface's* edge is widest exactly at `widest_at`
+//! with exactly `width_m` (see [`edge_half_widths`]); they still sit at the widest region and
+//! between it and the ends, as the paper intends. P11 P12 P21 P22 shape the midrib: they are
+//! lowered for the cup and pulled towards the midline for a keeled groove.
+//!
+//! Local frame of an organ: base at the origin, +X points away from the axis it grows on, +Y up
+//! that axis, +Z across the blade. The flat blade (x across, y along, z depth) is bent onto a
+//! circular arc in the XY plane that leaves the base at `tilt_deg` from +Y and turns by
+//! `curl_deg` by the tip; the adaxial side (the normal of [`super::bezier::normal`]) faces the
+//! axis while upright and the sky while horizontal.
+
+use super::bezier::ControlGrid;
+use crate::species::LaminaShape;
+use glam::DVec3;
+
+/// Half-widths (a, b) of the edge control points of rows 1 and 2, for a blade of `length`,
+/// widest width `width` at fraction `widest_at` of the length.
+///
+/// With rows at y = i·L/3 the edge is y(u) = u·L and its half-width
+/// X(u) = 3u(1−u)[(1−u)·a + u·b]. X′(f) = 0 gives b/a = −(1−f)(1−3f) / (f(2−3f)), and
+/// X(f) = W/2 fixes the scale. Both are positive for f in (1/3, 2/3), hence the table's range.
+pub fn edge_half_widths(width: f64, widest_at: f64) -> (f64, f64) {
+    let f = widest_at;
+    let ratio = -(1.0 - f) * (1.0 - 3.0 * f) / (f * (2.0 - 3.0 * f));
+    let a = width / (6.0 * f * (1.0 - f) * ((1.0 - f) + ratio * f));
+    (a, ratio * a)
+}
+
+/// Area of the flat outline, m²: 2∫X dy = L·(a + b)/2, exact for the cubic edge.
+pub fn outline_area(shape: &LaminaShape) -> f64 {
+    let (a, b) = edge_half_widths(shape.width_m, shape.widest_at);
+    shape.length_m * (a + b) / 2.0
+}
+
+/// The blade's control points in the organ's local frame (see the module note).
+pub fn control_points(shape: &LaminaShape) -> ControlGrid {
+    let flat = flat_control_points(shape);
+    let mut grid = [[DVec3::ZERO; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            grid[i][j] = bend(shape, flat[i][j]);
+        }
+    }
+    grid
+}
+
+/// Control points of the unbent blade: x across, y along the midrib, z depth (+ towards the
+/// adaxial side).
+pub fn flat_control_points(shape: &LaminaShape) -> ControlGrid {
+    let length = shape.length_m;
+    let (a, b) = edge_half_widths(shape.width_m, shape.widest_at);
+    // Depth of the midrib points, scaled with each row's width so that the midrib lies `cup_m`
+    // below the edges at the widest row: a cubic cross-section with inner points at depth Z
+    // reaches 3/4·Z at its middle, and X(f) = W/2 there.
+    let depth_per_width = 8.0 * shape.cup_m / (3.0 * shape.width_m);
+    let inner = (1.0 - shape.groove) / 3.0;
+    let (sin_f, cos_f) = shape.fold_deg.to_radians().sin_cos();
+    let mut grid = [[DVec3::ZERO; 4]; 4];
+    for (i, half) in [0.0, a, b, 0.0].into_iter().enumerate() {
+        let y = length * i as f64 / 3.0;
+        let depth = -depth_per_width * half;
+        let across = [(-half, 0.0), (-inner * half, depth), (inner * half, depth), (half, 0.0)];
+        for (j, (x, z)) in across.into_iter().enumerate() {
+            // Fold each half up about the midrib (towards the adaxial side).
+            let side = if x < 0.0 { -1.0 } else { 1.0 };
+            let xf = x * cos_f - side * z * sin_f;
+            let zf = side * x * sin_f + z * cos_f;
+            grid[i][j] = DVec3::new(xf, y, zf);
+        }
+    }
+    grid
+}
+
+/// Maps a flat point (x across, y along, z depth) onto the bent blade.
+fn bend(shape: &LaminaShape, p: DVec3) -> DVec3 {
+    let (s, across, depth) = (p.y, p.x, p.z);
+    let theta0 = shape.tilt_deg.to_radians();
+    let kappa = shape.curl_deg.to_radians() / shape.length_m;
+    let theta = theta0 + kappa * s;
+    // Midline point after arc length s, in the XY plane.
+    let (mx, my) = if kappa.abs() < 1e-9 {
+        (s * theta0.sin(), s * theta0.cos())
+    } else {
+        ((theta0.cos() - theta.cos()) / kappa, (theta.sin() - theta0.sin()) / kappa)
+    };
+    let normal = DVec3::new(-theta.cos(), theta.sin(), 0.0);
+    DVec3::new(mx, my, 0.0) + depth * normal + across * DVec3::Z
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::bezier::{self, Resolution};
+
+    fn shape(widest_at: f64) -> LaminaShape {
+        LaminaShape {
+            length_m: 0.06,
+            width_m: 0.03,
+            widest_at,
+            cup_m: 0.0,
+            groove: 0.0,
+            fold_deg: 0.0,
+            tilt_deg: 0.0,
+            curl_deg: 0.0,
+        }
+    }
+
+    #[test]
+    fn edge_is_widest_where_and_as_wide_as_the_table_says() {
+        for f in [0.36, 0.45, 0.5, 0.6, 0.64] {
+            let s = shape(f);
+            let g = control_points(&s);
+            let (mut best, mut at) = (0.0, 0.0);
+            for k in 0..=20000 {
+                let u = k as f64 / 20000.0;
+                let p = bezier::eval(&g, u, 1.0);
+                if p.z > best {
+                    (best, at) = (p.z, p.y);
+                }
+            }
+            assert!((2.0 * best - s.width_m).abs() < 1e-9, "f={f}: width {}", 2.0 * best);
+            assert!((at / s.length_m - f).abs() < 1e-3, "f={f}: widest at {}", at / s.length_m);
+        }
+    }
+
+    #[test]
+    fn base_and_tip_rows_are_merged_and_the_tip_is_at_the_length() {
+        let mut s = shape(0.6);
+        s.cup_m = 0.005;
+        s.fold_deg = 20.0;
+        let g = control_points(&s);
+        for j in 1..4 {
+            assert_eq!(g[0][j], g[0][0]);
+            assert_eq!(g[3][j], g[3][0]);
+        }
+        assert_eq!(g[0][0], DVec3::ZERO);
+        assert!((g[3][0] - DVec3::new(0.0, 0.06, 0.0)).length() < 1e-15);
+    }
+
+    #[test]
+    fn blade_is_mirror_symmetric_across_the_midrib() {
+        let mut s = shape(0.55);
+        s.cup_m = 0.004;
+        s.groove = 0.3;
+        s.fold_deg = 15.0;
+        s.tilt_deg = 40.0;
+        s.curl_deg = 30.0;
+        let g = control_points(&s);
+        for k in 0..=10 {
+            for l in 0..=10 {
+                let (u, v) = (k as f64 / 10.0, l as f64 / 10.0);
+                let p = bezier::eval(&g, u, v);
+                let q = bezier::eval(&g, u, 1.0 - v);
+                assert!((p - DVec3::new(q.x, q.y, -q.z)).length() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn flat_area_matches_the_analytic_outline_area() {
+        let s = shape(0.6);
+        let area = bezier::tessellate(&control_points(&s), Resolution { nu: 200, nv: 4 }).area();
+        let exact = outline_area(&s);
+        assert!((area / exact - 1.0).abs() < 1e-3, "{area} vs {exact}");
+        // An obovate blade of 6 × 3 cm fills between a rhombus (half the box) and the box.
+        assert!(exact > 0.5 * 0.06 * 0.03 && exact < 0.06 * 0.03);
+    }
+
+    #[test]
+    fn cup_depth_is_the_midrib_below_the_edges_at_the_widest_row() {
+        let mut s = shape(0.5);
+        s.cup_m = 0.006;
+        let flat = flat_control_points(&s);
+        let mid = bezier::eval(&flat, 0.5, 0.5);
+        let edge = bezier::eval(&flat, 0.5, 0.0);
+        assert!(((edge.z - mid.z) - 0.006).abs() < 1e-12, "{}", edge.z - mid.z);
+    }
+
+    #[test]
+    fn bending_preserves_lengths_along_the_midrib_and_tilts_the_base() {
+        let mut s = shape(0.5);
+        s.tilt_deg = 90.0;
+        let g = control_points(&s);
+        // Horizontal blade: the tip lies on +X at the blade's length, the normal faces up.
+        assert!((g[3][0] - DVec3::new(0.06, 0.0, 0.0)).length() < 1e-12);
+        let n = bezier::normal(&g, 0.5, 0.5);
+        assert!(n.dot(DVec3::Y) > 0.999, "{n:?}");
+        s.tilt_deg = 0.0;
+        let n = bezier::normal(&control_points(&s), 0.5, 0.5);
+        assert!(n.dot(DVec3::NEG_X) > 0.999, "upright blade faces the axis: {n:?}");
+    }
+}

@@ -1,0 +1,342 @@
+//! The only module that knows glTF: turns a [`Scene`] into a self-contained binary glTF (.glb).
+//!
+//! Layout: one buffer (the GLB's BIN chunk); one bufferView per accessor or image, each starting
+//! on a 4-byte boundary, tightly packed (no byteStride), with a target only on vertex and index
+//! data. POSITION accessors (base and targets) and animation inputs carry min/max, computed from
+//! the very f32 values written. Morph targets all have POSITION and NORMAL, names go in
+//! `mesh.extras.targetNames`. Output depends only on the scene: the same scene, the same bytes.
+
+use crate::animation::{Interpolation, TrackValues};
+use crate::scene::Scene;
+use glam::{Quat, Vec3};
+use gltf_json as json;
+use json::validation::{Checked::Valid, USize64};
+use std::collections::BTreeMap;
+
+/// Why a scene could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    #[error("scene is inconsistent: {0}")]
+    Inconsistent(String),
+    #[error("a value is not finite in {0}")]
+    NotFinite(String),
+    #[error("cannot encode: {0}")]
+    Encode(String),
+}
+
+/// Encodes the scene as GLB bytes.
+pub fn to_glb(scene: &Scene) -> Result<Vec<u8>, WriteError> {
+    crate::scene::check_tracks(scene).map_err(WriteError::Inconsistent)?;
+    let mut w = Writer::default();
+    w.root.asset = json::Asset {
+        generator: Some(concat!("florigen ", env!("CARGO_PKG_VERSION")).to_string()),
+        version: "2.0".to_string(),
+        copyright: None,
+        extensions: None,
+        extras: None,
+        min_version: None,
+    };
+    w.write_textures(scene)?;
+    w.write_materials(scene);
+    w.write_meshes(scene)?;
+    w.write_nodes(scene)?;
+    w.write_animations(scene)?;
+    let roots = scene.roots.iter().map(|&i| json::Index::new(i as u32)).collect();
+    let extras = raw(&scene.extras);
+    w.root.scenes.push(json::Scene { nodes: roots, name: Some(scene.name.clone()), extensions: None, extras });
+    w.root.scene = Some(json::Index::new(0));
+
+    while w.bin.len() % 4 != 0 {
+        w.bin.push(0);
+    }
+    w.root.buffers.push(json::Buffer {
+        byte_length: USize64(w.bin.len() as u64),
+        name: None,
+        uri: None,
+        extensions: None,
+        extras: None,
+    });
+    let json_bytes = json::serialize::to_vec(&w.root).map_err(|e| WriteError::Encode(e.to_string()))?;
+    let glb = gltf::binary::Glb {
+        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
+        json: json_bytes.into(),
+        bin: Some(w.bin.into()),
+    };
+    glb.to_vec().map_err(|e| WriteError::Encode(e.to_string()))
+}
+
+fn raw(value: &serde_json::Value) -> Option<Box<serde_json::value::RawValue>> {
+    serde_json::value::to_raw_value(value).ok()
+}
+
+#[derive(Default)]
+struct Writer {
+    root: json::Root,
+    bin: Vec<u8>,
+}
+
+enum Data<'a> {
+    F32(&'a [f32]),
+    U16(&'a [u16]),
+    U32(&'a [u32]),
+}
+
+impl Writer {
+    fn view(&mut self, bytes: &[u8], target: Option<json::buffer::Target>) -> json::Index<json::buffer::View> {
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        self.root.push(json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64(bytes.len() as u64),
+            byte_offset: Some(USize64(offset as u64)),
+            byte_stride: None,
+            name: None,
+            target: target.map(Valid),
+            extensions: None,
+            extras: None,
+        })
+    }
+
+    /// An accessor over freshly written data. `bounds` adds per-component min/max.
+    fn accessor(
+        &mut self,
+        data: Data,
+        kind: json::accessor::Type,
+        target: Option<json::buffer::Target>,
+        bounds: bool,
+        what: &str,
+    ) -> Result<json::Index<json::Accessor>, WriteError> {
+        use json::accessor::ComponentType;
+        let width = kind.multiplicity();
+        let (bytes, component, count, values): (Vec<u8>, ComponentType, usize, Vec<f64>) = match data {
+            Data::F32(v) => {
+                if v.iter().any(|x| !x.is_finite()) {
+                    return Err(WriteError::NotFinite(what.to_string()));
+                }
+                let values = v.iter().map(|&x| x as f64).collect();
+                (v.iter().flat_map(|x| x.to_le_bytes()).collect(), ComponentType::F32, v.len() / width, values)
+            }
+            Data::U16(v) => {
+                let values = v.iter().map(|&x| x as f64).collect();
+                (v.iter().flat_map(|x| x.to_le_bytes()).collect(), ComponentType::U16, v.len(), values)
+            }
+            Data::U32(v) => {
+                let values = v.iter().map(|&x| x as f64).collect();
+                (v.iter().flat_map(|x| x.to_le_bytes()).collect(), ComponentType::U32, v.len(), values)
+            }
+        };
+        let (min, max) = if bounds { component_bounds(&values, width) } else { (None, None) };
+        let view = self.view(&bytes, target);
+        Ok(self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64(count as u64),
+            component_type: Valid(json::accessor::GenericComponentType(component)),
+            extensions: None,
+            extras: None,
+            type_: Valid(kind),
+            min,
+            max,
+            name: None,
+            normalized: false,
+            sparse: None,
+        }))
+    }
+
+    fn vec3s(&mut self, v: &[Vec3], bounds: bool, what: &str) -> Result<json::Index<json::Accessor>, WriteError> {
+        let flat: Vec<f32> = v.iter().flat_map(|p| p.to_array()).collect();
+        self.accessor(Data::F32(&flat), json::accessor::Type::Vec3, Some(json::buffer::Target::ArrayBuffer), bounds, what)
+    }
+
+    fn write_textures(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        if scene.textures.is_empty() {
+            return Ok(());
+        }
+        self.root.push(json::texture::Sampler {
+            mag_filter: Some(Valid(json::texture::MagFilter::Linear)),
+            min_filter: Some(Valid(json::texture::MinFilter::LinearMipmapLinear)),
+            wrap_s: Valid(json::texture::WrappingMode::Repeat),
+            wrap_t: Valid(json::texture::WrappingMode::Repeat),
+            ..Default::default()
+        });
+        for (i, tex) in scene.textures.iter().enumerate() {
+            let mut png = Vec::new();
+            tex.image
+                .write_with_encoder(image::codecs::png::PngEncoder::new(&mut png))
+                .map_err(|e| WriteError::Encode(format!("texture {}: {e}", tex.name)))?;
+            let view = self.view(&png, None);
+            self.root.push(json::Image {
+                buffer_view: Some(view),
+                mime_type: Some(json::image::MimeType("image/png".into())),
+                name: Some(tex.name.clone()),
+                uri: None,
+                extensions: None,
+                extras: None,
+            });
+            self.root.push(json::Texture {
+                name: Some(tex.name.clone()),
+                sampler: Some(json::Index::new(0)),
+                source: json::Index::new(i as u32),
+                extensions: None,
+                extras: None,
+            });
+        }
+        Ok(())
+    }
+
+    fn write_materials(&mut self, scene: &Scene) {
+        for m in &scene.materials {
+            let texture = m.texture.map(|t| json::texture::Info {
+                index: json::Index::new(t as u32),
+                tex_coord: 0,
+                extensions: None,
+                extras: None,
+            });
+            self.root.push(json::Material {
+                name: Some(m.name.clone()),
+                double_sided: m.double_sided,
+                pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                    base_color_factor: json::material::PbrBaseColorFactor(m.base_colour),
+                    base_color_texture: texture,
+                    metallic_factor: json::material::StrengthFactor(0.0),
+                    roughness_factor: json::material::StrengthFactor(m.roughness),
+                    ..Default::default()
+                },
+                ..Default::default()
+            });
+        }
+    }
+
+    fn write_meshes(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        use json::mesh::Semantic;
+        for mesh in &scene.meshes {
+            let s = &mesh.surface;
+            let what = |part: &str| format!("mesh {} {part}", mesh.name);
+            let mut attributes = BTreeMap::new();
+            attributes.insert(Valid(Semantic::Positions), self.vec3s(&s.positions, true, &what("POSITION"))?);
+            attributes.insert(Valid(Semantic::Normals), self.vec3s(&s.normals, false, &what("NORMAL"))?);
+            let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
+            let uv = self.accessor(
+                Data::F32(&uvs),
+                json::accessor::Type::Vec2,
+                Some(json::buffer::Target::ArrayBuffer),
+                false,
+                &what("TEXCOORD_0"),
+            )?;
+            attributes.insert(Valid(Semantic::TexCoords(0)), uv);
+            let element = Some(json::buffer::Target::ElementArrayBuffer);
+            let indices = if s.positions.len() <= u16::MAX as usize {
+                let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
+                self.accessor(Data::U16(&short), json::accessor::Type::Scalar, element, false, &what("indices"))?
+            } else {
+                self.accessor(Data::U32(&s.indices), json::accessor::Type::Scalar, element, false, &what("indices"))?
+            };
+            let mut targets = Vec::new();
+            for t in &mesh.targets {
+                targets.push(json::mesh::MorphTarget {
+                    positions: Some(self.vec3s(&t.position_deltas, true, &what(&t.name))?),
+                    normals: Some(self.vec3s(&t.normal_deltas, false, &what(&t.name))?),
+                    tangents: None,
+                });
+            }
+            let names: Vec<&str> = mesh.targets.iter().map(|t| t.name.as_str()).collect();
+            let has_targets = !targets.is_empty();
+            self.root.push(json::Mesh {
+                name: Some(mesh.name.clone()),
+                primitives: vec![json::mesh::Primitive {
+                    attributes,
+                    indices: Some(indices),
+                    material: Some(json::Index::new(mesh.material as u32)),
+                    mode: Valid(json::mesh::Mode::Triangles),
+                    targets: has_targets.then_some(targets),
+                    extensions: None,
+                    extras: None,
+                }],
+                weights: has_targets.then(|| vec![0.0; names.len()]),
+                extensions: None,
+                extras: if has_targets { raw(&serde_json::json!({ "targetNames": names })) } else { None },
+            });
+        }
+        Ok(())
+    }
+
+    fn write_nodes(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        for n in &scene.nodes {
+            if !(n.translation.is_finite() && n.rotation.is_finite() && n.scale.is_finite()) {
+                return Err(WriteError::NotFinite(format!("node {}", n.name)));
+            }
+            self.root.push(json::Node {
+                name: Some(n.name.clone()),
+                mesh: n.mesh.map(|m| json::Index::new(m as u32)),
+                children: (!n.children.is_empty())
+                    .then(|| n.children.iter().map(|&c| json::Index::new(c as u32)).collect()),
+                translation: (n.translation != Vec3::ZERO).then(|| n.translation.to_array()),
+                rotation: (n.rotation != Quat::IDENTITY).then(|| json::scene::UnitQuaternion(n.rotation.to_array())),
+                scale: (n.scale != Vec3::ONE).then(|| n.scale.to_array()),
+                weights: (!n.weights.is_empty()).then(|| n.weights.clone()),
+                extras: n.extras.as_ref().and_then(raw),
+                ..Default::default()
+            });
+        }
+        Ok(())
+    }
+
+    fn write_animations(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        use json::animation::{Channel, Property, Sampler, Target};
+        use json::accessor::Type;
+        for clip in &scene.clips {
+            let mut channels = Vec::new();
+            let mut samplers = Vec::new();
+            for track in &clip.tracks {
+                let node = scene.node_index(&track.target).expect("checked by check_tracks");
+                let what = format!("clip {} track {}", clip.name, track.target);
+                if track.times.windows(2).any(|w| w[1] <= w[0]) || track.times.first().is_some_and(|&t| t < 0.0) {
+                    return Err(WriteError::Inconsistent(format!("{what}: times must be ≥ 0 and increasing")));
+                }
+                let input = self.accessor(Data::F32(&track.times), Type::Scalar, None, true, &what)?;
+                let (path, flat, kind): (Property, Vec<f32>, Type) = match &track.values {
+                    TrackValues::Translation(v) => (Property::Translation, v.iter().flat_map(|x| x.to_array()).collect(), Type::Vec3),
+                    TrackValues::Scale(v) => (Property::Scale, v.iter().flat_map(|x| x.to_array()).collect(), Type::Vec3),
+                    TrackValues::Rotation(v) => (Property::Rotation, v.iter().flat_map(|q| q.normalize().to_array()).collect(), Type::Vec4),
+                    TrackValues::Weights { values, .. } => (Property::MorphTargetWeights, values.clone(), Type::Scalar),
+                };
+                let output = self.accessor(Data::F32(&flat), kind, None, false, &what)?;
+                let interpolation = match track.interpolation {
+                    Interpolation::Linear => json::animation::Interpolation::Linear,
+                    Interpolation::Step => json::animation::Interpolation::Step,
+                };
+                samplers.push(Sampler { input, interpolation: Valid(interpolation), output, extensions: None, extras: None });
+                channels.push(Channel {
+                    sampler: json::Index::new(samplers.len() as u32 - 1),
+                    target: Target {
+                        node: json::Index::new(node as u32),
+                        path: Valid(path),
+                        extensions: None,
+                        extras: None,
+                    },
+                    extensions: None,
+                    extras: None,
+                });
+            }
+            self.root.push(json::Animation { name: Some(clip.name.clone()), channels, samplers, extensions: None, extras: None });
+        }
+        Ok(())
+    }
+}
+
+/// Per-component (min, max) of key-major values with `width` components each.
+fn component_bounds(values: &[f64], width: usize) -> (Option<json::Value>, Option<json::Value>) {
+    let mut min = vec![f64::INFINITY; width];
+    let mut max = vec![f64::NEG_INFINITY; width];
+    for chunk in values.chunks_exact(width) {
+        for (k, &x) in chunk.iter().enumerate() {
+            min[k] = min[k].min(x);
+            max[k] = max[k].max(x);
+        }
+    }
+    let as_json = |v: Vec<f64>| Some(json::Value::from(v.into_iter().map(|x| x as f32).collect::<Vec<f32>>()));
+    (as_json(min), as_json(max))
+}

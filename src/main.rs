@@ -1,0 +1,102 @@
+//! The `florigen` command line: parses arguments into the library's plain configs and reports.
+
+use clap::{Parser, Subcommand};
+use florigen::build::{self, BuildConfig};
+use florigen::geometry::bezier::Resolution;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Grows flowers from morphology tables into animated glTF (.glb) assets.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build species into DIR/<name>.glb (default: every table in species/ into out/).
+    ///
+    /// Each name is a bundled species (a table species/<name>.json) or a path to a JSON table.
+    /// A species whose table is invalid is reported with the file and field and writes no file
+    /// (an existing one is left untouched); the others are still built; the exit code is
+    /// non-zero if any failed.
+    Build {
+        /// Species names or table paths; none = every table in --species-dir.
+        species: Vec<String>,
+        /// Output folder.
+        #[arg(short = 'o', long = "out", default_value = "out")]
+        out: PathBuf,
+        /// Folder of the bundled species tables.
+        #[arg(long, default_value = "species")]
+        species_dir: PathBuf,
+        /// Tessellation intervals along each petal and leaf.
+        #[arg(long, default_value_t = Resolution::default().nu, value_parser = clap::value_parser!(usize))]
+        resolution_u: usize,
+        /// Tessellation intervals across each petal and leaf.
+        #[arg(long, default_value_t = Resolution::default().nv)]
+        resolution_v: usize,
+    },
+    /// Print the JSON Schema of the species tables (as committed in species/schema.json).
+    Schema,
+}
+
+fn main() -> ExitCode {
+    match Cli::parse().command {
+        Command::Build { species, out, species_dir, resolution_u, resolution_v } => {
+            if !(1..=256).contains(&resolution_u) || !(1..=256).contains(&resolution_v) {
+                eprintln!("error: --resolution-u and --resolution-v must be in 1..=256");
+                return ExitCode::from(2);
+            }
+            let config = BuildConfig {
+                inputs: species,
+                species_dir,
+                out_dir: out,
+                resolution: Resolution { nu: resolution_u.max(2), nv: resolution_v },
+            };
+            run_build(&config)
+        }
+        Command::Schema => {
+            print!("{}", florigen::species::json_schema());
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn run_build(config: &BuildConfig) -> ExitCode {
+    let tables = match build::resolve_inputs(config) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let started = std::time::Instant::now();
+    let total = tables.len();
+    let mut failed = 0;
+    for (k, table) in tables.iter().enumerate() {
+        match build::build_one(table, config) {
+            Ok(b) => println!(
+                "[{}/{total}] {:<10} -> {} ({:.0} KiB, {:.2} s)",
+                k + 1,
+                b.name,
+                b.output.display(),
+                b.bytes as f64 / 1024.0,
+                b.seconds
+            ),
+            Err(e) => {
+                failed += 1;
+                eprintln!("[{}/{total}] {:<10} FAILED\nerror: {e}", k + 1, build::species_name(table));
+            }
+        }
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    if failed == 0 {
+        println!("built {total} species into {} in {seconds:.2} s", config.out_dir.display());
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("built {} of {total} species in {seconds:.2} s; {failed} failed", total - failed);
+        ExitCode::FAILURE
+    }
+}

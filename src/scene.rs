@@ -1,0 +1,247 @@
+//! The scene handed to the writer: nodes, meshes with morph targets, materials, images and
+//! animation clips as plain data. [`compose`] assembles it from the plant's geometry, textures
+//! and clips; nothing here knows glTF's encoding, only its concepts (which every engine shares).
+
+use crate::animation::{Clip, Track};
+use crate::geometry::plant::{OrganSet, Placement, PlantGeometry, LEAF_KEYS, PETAL_KEYS};
+use crate::geometry::Surface;
+use crate::species::SpeciesTable;
+use crate::texture::{self, Texture};
+use glam::{Quat, Vec3};
+
+/// A whole plant, ready to be written.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub nodes: Vec<Node>,
+    /// Indices of the nodes at the top of the hierarchy.
+    pub roots: Vec<usize>,
+    pub meshes: Vec<Mesh>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub clips: Vec<Clip>,
+    /// Facts about the plant for scripts (species, sources), stored as scene extras.
+    pub extras: serde_json::Value,
+}
+
+#[derive(Clone, Debug)]
+pub struct Node {
+    /// Unique within the scene; tracks name their target node by it.
+    pub name: String,
+    pub mesh: Option<usize>,
+    pub translation: Vec3,
+    pub rotation: Quat,
+    pub scale: Vec3,
+    pub children: Vec<usize>,
+    /// Default morph weights (one per target of the mesh), empty if unmorphed.
+    pub weights: Vec<f32>,
+    pub extras: Option<serde_json::Value>,
+}
+
+/// A mesh: the base shape and morph targets stored as differences from it.
+#[derive(Clone, Debug)]
+pub struct Mesh {
+    pub name: String,
+    pub surface: Surface,
+    pub targets: Vec<MorphTarget>,
+    pub material: usize,
+}
+
+#[derive(Clone, Debug)]
+pub struct MorphTarget {
+    pub name: String,
+    pub position_deltas: Vec<Vec3>,
+    /// Normals are not linear in the control points: their deltas are exact at the key shapes
+    /// and an approximation between them (renderers renormalise).
+    pub normal_deltas: Vec<Vec3>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    /// Linear RGBA factor, multiplied with the texture.
+    pub base_colour: [f32; 4],
+    /// Index into `Scene::textures`.
+    pub texture: Option<usize>,
+    pub roughness: f32,
+    pub double_sided: bool,
+}
+
+impl Scene {
+    /// The node of that name, if any.
+    pub fn node_index(&self, name: &str) -> Option<usize> {
+        self.nodes.iter().position(|n| n.name == name)
+    }
+}
+
+impl MorphTarget {
+    /// The difference `key − base`, vertex for vertex (same tessellation grid).
+    pub fn between(name: &str, base: &Surface, key: &Surface) -> MorphTarget {
+        assert_eq!(base.positions.len(), key.positions.len(), "key shapes share one grid");
+        MorphTarget {
+            name: name.to_string(),
+            position_deltas: key.positions.iter().zip(&base.positions).map(|(k, b)| *k - *b).collect(),
+            normal_deltas: key.normals.iter().zip(&base.normals).map(|(k, b)| *k - *b).collect(),
+        }
+    }
+}
+
+fn node(placement: &Placement) -> Node {
+    Node {
+        name: placement.name.clone(),
+        mesh: None,
+        translation: placement.translation.as_vec3(),
+        rotation: placement.rotation.as_quat().normalize(),
+        scale: Vec3::splat(placement.scale as f32),
+        children: Vec::new(),
+        weights: Vec::new(),
+        extras: None,
+    }
+}
+
+/// Builds the scene: `plant` at the root with `stem`, `leaf.<i>` and `flower`; under the flower
+/// the `receptacle` and every `petal.<whorl>.<i>`. Petals of one whorl share one mesh whose
+/// base is the bud and whose targets reach the later key shapes; leaves likewise share one.
+pub fn compose(name: &str, table: &SpeciesTable, plant: &PlantGeometry, clips: Vec<Clip>) -> Scene {
+    let mut scene = Scene {
+        name: name.to_string(),
+        nodes: Vec::new(),
+        roots: Vec::new(),
+        meshes: Vec::new(),
+        materials: Vec::new(),
+        textures: Vec::new(),
+        clips,
+        extras: serde_json::json!({
+            "species": name,
+            "common_name": table.common_name,
+            "latin_name": table.latin_name,
+            "sources": table.sources,
+            "generator": concat!("florigen ", env!("CARGO_PKG_VERSION")),
+        }),
+    };
+    let seed = table.seed;
+
+    let stem_texture = scene.add_texture("stem", texture::stem(table.stem.color.rgb().unwrap_or_default(), seed));
+    let stem_material = scene.add_material("stem", Some(stem_texture), [1.0; 4], 0.7);
+    let stem_mesh = scene.add_mesh("stem", plant.stem.clone(), Vec::new(), stem_material);
+    let mut stem = node(&Placement {
+        name: "stem".into(),
+        translation: glam::DVec3::ZERO,
+        rotation: glam::DQuat::IDENTITY,
+        scale: 1.0,
+    });
+    stem.mesh = Some(stem_mesh);
+
+    let leaf_texture = scene.add_texture("leaf", texture::leaf(&table.leaves.color, seed));
+    let leaf_material = scene.add_material("leaf", Some(leaf_texture), [1.0; 4], 0.55);
+    let leaf_nodes = scene.add_organ_set("leaf", &plant.leaves, &LEAF_KEYS, leaf_material, |_| None);
+
+    let [r, g, b] = table.flower.receptacle_color.linear();
+    let receptacle_material = scene.add_material("receptacle", None, [r, g, b, 1.0], 0.6);
+    let receptacle_mesh = scene.add_mesh("receptacle", plant.receptacle.clone(), Vec::new(), receptacle_material);
+    let mut receptacle = node(&Placement {
+        name: "receptacle".into(),
+        translation: glam::DVec3::ZERO,
+        rotation: glam::DQuat::IDENTITY,
+        scale: 1.0,
+    });
+    receptacle.mesh = Some(receptacle_mesh);
+    let mut flower_children = vec![scene.push_node(receptacle)];
+
+    for whorl in &plant.whorls {
+        let colour = &table.flower.whorls[whorl.index].color;
+        let tex = scene.add_texture(&format!("petal.{}", whorl.index), texture::petal(colour, seed + whorl.index as u64));
+        let material = scene.add_material(&format!("petal.{}", whorl.index), Some(tex), [1.0; 4], 0.45);
+        let organ = whorl.organ.clone();
+        let nodes = scene.add_organ_set(&format!("petal.{}", whorl.index), &whorl.set, &PETAL_KEYS, material, |_| {
+            Some(serde_json::json!({ "organ": organ }))
+        });
+        flower_children.extend(nodes);
+    }
+
+    let mut flower = node(&plant.flower);
+    flower.children = flower_children;
+    let stem_index = scene.push_node(stem);
+    let flower_index = scene.push_node(flower);
+    let mut root = node(&Placement {
+        name: name.to_string(),
+        translation: glam::DVec3::ZERO,
+        rotation: glam::DQuat::IDENTITY,
+        scale: 1.0,
+    });
+    root.children = [vec![stem_index], leaf_nodes, vec![flower_index]].concat();
+    let root_index = scene.push_node(root);
+    scene.roots = vec![root_index];
+    scene
+}
+
+impl Scene {
+    fn push_node(&mut self, node: Node) -> usize {
+        self.nodes.push(node);
+        self.nodes.len() - 1
+    }
+
+    fn add_texture(&mut self, name: &str, image: image::RgbImage) -> usize {
+        self.textures.push(Texture { name: name.to_string(), image });
+        self.textures.len() - 1
+    }
+
+    fn add_material(&mut self, name: &str, texture: Option<usize>, base_colour: [f32; 4], roughness: f32) -> usize {
+        self.materials.push(Material { name: name.to_string(), base_colour, texture, roughness, double_sided: true });
+        self.materials.len() - 1
+    }
+
+    fn add_mesh(&mut self, name: &str, surface: Surface, targets: Vec<MorphTarget>, material: usize) -> usize {
+        self.meshes.push(Mesh { name: name.to_string(), surface, targets, material });
+        self.meshes.len() - 1
+    }
+
+    /// One shared mesh (base = first key, a target per later key) and a node per organ.
+    fn add_organ_set(
+        &mut self,
+        mesh_name: &str,
+        set: &OrganSet,
+        key_names: &[&str],
+        material: usize,
+        extras: impl Fn(usize) -> Option<serde_json::Value>,
+    ) -> Vec<usize> {
+        let base = &set.surfaces[0];
+        let targets = set.surfaces[1..]
+            .iter()
+            .zip(&key_names[1..])
+            .map(|(key, name)| MorphTarget::between(name, base, key))
+            .collect::<Vec<_>>();
+        let target_count = targets.len();
+        let mesh = self.add_mesh(mesh_name, base.clone(), targets, material);
+        set.placements
+            .iter()
+            .enumerate()
+            .map(|(i, placement)| {
+                let mut n = node(placement);
+                n.mesh = Some(mesh);
+                n.weights = vec![0.0; target_count];
+                n.extras = extras(i);
+                self.push_node(n)
+            })
+            .collect()
+    }
+}
+
+/// Checks that every track names a node of the scene and that weight tracks match their mesh's
+/// target count: the writer relies on both.
+pub fn check_tracks(scene: &Scene) -> Result<(), String> {
+    for clip in &scene.clips {
+        for Track { target, values, .. } in &clip.tracks {
+            let Some(index) = scene.node_index(target) else {
+                return Err(format!("clip {}: no node named {target}", clip.name));
+            };
+            if let crate::animation::TrackValues::Weights { per_key, .. } = values {
+                let mesh = scene.nodes[index].mesh.map(|m| scene.meshes[m].targets.len());
+                if mesh != Some(*per_key) {
+                    return Err(format!("clip {}: {target} has {mesh:?} targets, track {per_key}", clip.name));
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,350 @@
+//! The morphology table of one species: the JSON a botanist or artist writes, read leniently by
+//! serde and then validated completely (every problem, with its field path) before any geometry
+//! is made. The Rust types here are the single source of the published JSON Schema
+//! (`species/schema.json`), so the schema and the reader cannot drift apart.
+//!
+//! Units: metres, seconds, kg/m²; angles say their unit in the field name.
+
+mod validate;
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+pub use validate::validate;
+
+/// One species' table, as in `species/<name>.json`.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpeciesTable {
+    /// Path or URL of the JSON Schema, for editors; ignored by florigen.
+    #[serde(rename = "$schema", default, skip_serializing_if = "Option::is_none")]
+    pub schema: Option<String>,
+    /// Common name, e.g. "Tulip".
+    pub common_name: String,
+    /// Botanical name with cultivar, e.g. "Tulipa gesneriana 'Golden Apeldoorn'".
+    pub latin_name: String,
+    /// Where the figures come from (keys and references as in shared/botany.md). At least one.
+    pub sources: Vec<String>,
+    /// Free notes: which values are UNCONFIRMED and how they were chosen.
+    #[serde(default)]
+    pub notes: Vec<String>,
+    /// Seed for everything random in this plant (bloom jitter, fall release, gusts). Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    pub stem: Stem,
+    pub flower: Flower,
+    pub leaves: Leaves,
+}
+
+/// The stem: five chained 16-sided frustums (paper Fig. 4).
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Stem {
+    /// Exactly five segments, bottom to top. Each segment's bottom radius must equal the
+    /// previous segment's top radius, since the paper chains them.
+    pub segments: Vec<StemSegment>,
+    /// Stem colour, "#rrggbb" (sRGB).
+    pub color: Colour,
+}
+
+/// One frustum of the stem.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StemSegment {
+    /// Radius of the bottom ring, m (> 0).
+    pub bottom_radius_m: f64,
+    /// Radius of the top ring, m (> 0).
+    pub top_radius_m: f64,
+    /// Offset angle α: tilt of the segment's axis from the vertical, degrees, in [0, 60).
+    pub alpha_deg: f64,
+    /// Direction the segment leans towards, degrees about +Y from +X (0 = towards +X).
+    #[serde(default)]
+    pub azimuth_deg: f64,
+    /// Height l of the segment (vertical rise of its axis), m (> 0).
+    pub height_m: f64,
+}
+
+/// The flower head at the top of the stem.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Flower {
+    /// Tilt of the flower's axis from the stem's top direction, degrees (0 = facing up; a moth
+    /// orchid faces sideways, about 80).
+    #[serde(default)]
+    pub head_tilt_deg: f64,
+    /// Radius of the receptacle where the petals attach, m (> 0).
+    pub receptacle_radius_m: f64,
+    /// Receptacle colour, "#rrggbb".
+    pub receptacle_color: Colour,
+    /// Petal mass per area, kg/m² (fresh petals: about 0.03–0.15).
+    pub petal_areal_density_kg_m2: f64,
+    /// Petal thickness, m (for the record and contact margins; petals are shells).
+    pub petal_thickness_m: f64,
+    /// Timing of the opening: the three key shapes' times and the lag between whorls.
+    pub bloom: BloomTiming,
+    /// Whorls from the outside in (index 0 = outermost), at least one.
+    pub whorls: Vec<Whorl>,
+}
+
+/// When the three key shapes are reached, seconds from the start of the `bloom` clip.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BloomTiming {
+    /// t1: the outer whorl leaves its bud shape, s (≥ 0).
+    pub bud_s: f64,
+    /// t2: the outer whorl is about to open, s (> t1).
+    pub opening_s: f64,
+    /// t3: the outer whorl is in full bloom, s (> t2).
+    pub bloom_s: f64,
+    /// Each whorl further in starts and ends this much later, s (≥ 0): the outer whorl leads.
+    #[serde(default)]
+    pub whorl_lag_s: f64,
+    /// Seeded per-petal lag in [0, jitter], s (≥ 0), so petals of a whorl do not move in lockstep.
+    #[serde(default)]
+    pub petal_jitter_s: f64,
+}
+
+/// One whorl (or spiral turn) of petals, tepals or sepals, sharing one shape.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Whorl {
+    /// Organ name, e.g. "tepal", "petal", "sepal", "labellum" (kept in the node's extras).
+    pub organ: String,
+    /// Number of organs in the whorl, 1–64.
+    pub count: u32,
+    /// Explicit azimuths of the organs about the flower axis, degrees (zygomorphic flowers);
+    /// if given, its length must equal `count`. Otherwise phase + i·divergence.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angles_deg: Option<Vec<f64>>,
+    /// Azimuth of the first organ, degrees.
+    #[serde(default)]
+    pub phase_deg: f64,
+    /// Angle between consecutive organs, degrees; default 360/count (137.5 for a spiral).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub divergence_deg: Option<f64>,
+    /// Height of the attachment above the receptacle base, m (≥ 0); inner whorls sit higher.
+    #[serde(default)]
+    pub attach_height_m: f64,
+    /// Radius of the attachment ring, m (> 0); default the receptacle radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attach_radius_m: Option<f64>,
+    /// Colours of the petal texture.
+    pub color: PetalColour,
+    /// The paper's three key shapes G1, G2, G3.
+    pub shapes: KeyShapes,
+}
+
+/// Petal texture colours, "#rrggbb" (sRGB).
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PetalColour {
+    /// Colour at the petal's base.
+    pub base: Colour,
+    /// Colour over most of the blade and at the tip.
+    pub tip: Colour,
+    /// Colour of the veins.
+    pub vein: Colour,
+    /// Optional spots (orchid lip, lily throat), drawn in the lower half.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spots: Option<Colour>,
+}
+
+/// Bud, about to open, full bloom.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct KeyShapes {
+    /// G1, the closed bud.
+    pub bud: LaminaShape,
+    /// G2, about to open: mainly longer and wider than the bud.
+    pub opening: LaminaShape,
+    /// G3, full bloom: mainly tilted, bent and wider than G2.
+    pub bloom: LaminaShape,
+}
+
+/// The shape of a petal or leaf blade, from which its 16 Bezier control points are placed.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LaminaShape {
+    /// Length along the midrib, base to tip, m (> 0).
+    pub length_m: f64,
+    /// Widest width, edge to edge, m (> 0).
+    pub width_m: f64,
+    /// Where the blade is widest, as a fraction of the length from the base, in [0.35, 0.65]
+    /// (obovate petals ~0.6, lanceolate leaves ~0.4).
+    pub widest_at: f64,
+    /// Cup depth: how far the midrib lies below the edges at the widest row, m (≥ 0).
+    #[serde(default)]
+    pub cup_m: f64,
+    /// Midrib groove in [0, 0.9]: pulls the midrib control points towards the midline, turning
+    /// the cross-section from a round cup into a keeled V.
+    #[serde(default)]
+    pub groove: f64,
+    /// Fold of each half about the midrib, degrees in [0, 89] (a leaf in bud is folded shut).
+    #[serde(default)]
+    pub fold_deg: f64,
+    /// Angle of the blade at its base from the flower (or stem) axis, degrees in [-30, 180]:
+    /// 0 = upright, 90 = horizontal, more = recurved downwards.
+    pub tilt_deg: f64,
+    /// How far the midrib turns between base and tip, degrees in [-180, 180]
+    /// (positive bends outwards/down, negative curls the tip inwards).
+    #[serde(default)]
+    pub curl_deg: f64,
+}
+
+/// The leaves, sharing one blade shape, each placed and scaled on the stem.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Leaves {
+    /// Leaf colours, "#rrggbb".
+    pub color: LeafColour,
+    /// Young leaf shape (the file's default pose).
+    pub young: LaminaShape,
+    /// Mature leaf shape.
+    pub mature: LaminaShape,
+    /// The leaves, 0–64.
+    pub items: Vec<LeafPlacement>,
+}
+
+/// Leaf colours through the seasons, "#rrggbb".
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LeafColour {
+    /// Lamina colour of a mature, healthy leaf.
+    pub lamina: Colour,
+    /// Colour of the veins.
+    pub vein: Colour,
+}
+
+/// Where one leaf sits on the stem.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LeafPlacement {
+    /// Height of the attachment along the stem, m, from 0 to the stem's height.
+    pub attach_height_m: f64,
+    /// Direction the leaf points to, degrees about +Y from +X.
+    pub azimuth_deg: f64,
+    /// Size relative to the table's leaf shape, in (0, 4]; default 1.
+    #[serde(default = "one")]
+    pub scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A colour written "#rrggbb" (sRGB).
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema, PartialEq)]
+#[serde(transparent)]
+pub struct Colour(#[schemars(regex(pattern = r"^#[0-9a-fA-F]{6}$"))] pub String);
+
+impl Colour {
+    /// The sRGB bytes, or None if the text is not "#rrggbb".
+    pub fn rgb(&self) -> Option<[u8; 3]> {
+        let hex = self.0.strip_prefix('#')?;
+        if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
+            return None;
+        }
+        let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
+        Some([byte(0)?, byte(2)?, byte(4)?])
+    }
+
+    /// The colour in linear light, 0..1 per channel; black if invalid (validation rejects that).
+    pub fn linear(&self) -> [f32; 3] {
+        let [r, g, b] = self.rgb().unwrap_or([0, 0, 0]);
+        [srgb_to_linear(r), srgb_to_linear(g), srgb_to_linear(b)]
+    }
+}
+
+/// sRGB transfer function, byte to linear.
+pub fn srgb_to_linear(c: u8) -> f32 {
+    let c = c as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// One problem in a table: where it is and what is wrong.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableProblem {
+    /// JSON path of the field, e.g. `flower.whorls[2].shapes.bud.width_m`; empty for syntax.
+    pub path: String,
+    pub message: String,
+}
+
+impl fmt::Display for TableProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.path.is_empty() {
+            write!(f, "{}", self.message)
+        } else {
+            write!(f, "{}: {}", self.path, self.message)
+        }
+    }
+}
+
+/// Why a table could not be used; names the file and every problem found.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    #[error("{file}: cannot read: {source}")]
+    Io { file: PathBuf, source: std::io::Error },
+    #[error("{file}: {}", .problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n{file}: "))]
+    Invalid { file: PathBuf, problems: Vec<TableProblem> },
+}
+
+impl TableError {
+    /// The problems listed, empty for I/O errors.
+    pub fn problems(&self) -> &[TableProblem] {
+        match self {
+            TableError::Io { .. } => &[],
+            TableError::Invalid { problems, .. } => problems,
+        }
+    }
+}
+
+/// Reads and validates a table file.
+pub fn load(path: &Path) -> Result<SpeciesTable, TableError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| TableError::Io { file: path.to_path_buf(), source })?;
+    parse(&text).map_err(|problems| TableError::Invalid { file: path.to_path_buf(), problems })
+}
+
+/// Parses and validates table text; on failure, every problem with its path.
+pub fn parse(text: &str) -> Result<SpeciesTable, Vec<TableProblem>> {
+    let mut deserializer = serde_json::Deserializer::from_str(text);
+    let table: SpeciesTable = serde_path_to_error::deserialize(&mut deserializer).map_err(|err| {
+        let path = err.path().to_string();
+        let inner = err.into_inner();
+        let message = match inner.classify() {
+            serde_json::error::Category::Data => strip_position(&inner.to_string()),
+            _ => inner.to_string(),
+        };
+        vec![TableProblem { path: if path == "." { String::new() } else { path }, message }]
+    })?;
+    deserializer
+        .end()
+        .map_err(|e| vec![TableProblem { path: String::new(), message: e.to_string() }])?;
+    let problems = validate(&table);
+    if problems.is_empty() {
+        Ok(table)
+    } else {
+        Err(problems)
+    }
+}
+
+/// serde_json appends " at line L column C" to data errors; the field path says more, but the
+/// position still helps in a long file, so it is kept in a shorter form.
+fn strip_position(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(i) => format!("{} ({})", &message[..i], &message[i + 4..]),
+        None => message.to_string(),
+    }
+}
+
+/// The JSON Schema of the tables, generated from these types.
+pub fn json_schema() -> String {
+    let schema = schemars::schema_for!(SpeciesTable);
+    serde_json::to_string_pretty(&schema).expect("schema serialises") + "\n"
+}
