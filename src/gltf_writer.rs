@@ -218,15 +218,18 @@ impl Writer {
             let mut attributes = BTreeMap::new();
             attributes.insert(Valid(Semantic::Positions), self.vec3s(&s.positions, true, &what("POSITION"))?);
             attributes.insert(Valid(Semantic::Normals), self.vec3s(&s.normals, false, &what("NORMAL"))?);
-            let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
-            let uv = self.accessor(
-                Data::F32(&uvs),
-                json::accessor::Type::Vec2,
-                Some(json::buffer::Target::ArrayBuffer),
-                false,
-                &what("TEXCOORD_0"),
-            )?;
-            attributes.insert(Valid(Semantic::TexCoords(0)), uv);
+            // Texture coordinates only where a texture reads them (unused data is flagged).
+            if scene.materials[mesh.material].texture.is_some() {
+                let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
+                let uv = self.accessor(
+                    Data::F32(&uvs),
+                    json::accessor::Type::Vec2,
+                    Some(json::buffer::Target::ArrayBuffer),
+                    false,
+                    &what("TEXCOORD_0"),
+                )?;
+                attributes.insert(Valid(Semantic::TexCoords(0)), uv);
+            }
             let element = Some(json::buffer::Target::ElementArrayBuffer);
             let indices = if s.positions.len() <= u16::MAX as usize {
                 let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
@@ -276,7 +279,11 @@ impl Writer {
                 translation: (n.translation != Vec3::ZERO).then(|| n.translation.to_array()),
                 rotation: (n.rotation != Quat::IDENTITY).then(|| json::scene::UnitQuaternion(n.rotation.to_array())),
                 scale: (n.scale != Vec3::ONE).then(|| n.scale.to_array()),
-                weights: (!n.weights.is_empty()).then(|| n.weights.clone()),
+                // The mesh's default weights already say this unless the node differs.
+                weights: n
+                    .mesh
+                    .filter(|&m| !n.weights.is_empty() && n.weights.iter().any(|&w| w != 0.0) && !scene.meshes[m].targets.is_empty())
+                    .map(|_| n.weights.clone()),
                 extras: n.extras.as_ref().and_then(raw),
                 ..Default::default()
             });

@@ -38,6 +38,32 @@ enum Command {
         #[arg(long, default_value_t = Resolution::default().nv)]
         resolution_v: usize,
     },
+    /// Render a .glb to PNG on the CPU: one frame, or a contact sheet of frames across a clip.
+    Preview {
+        /// The .glb file.
+        file: PathBuf,
+        /// Clip to play (default: the rest pose, or the first clip with --frames).
+        #[arg(long)]
+        clip: Option<String>,
+        /// Time in the clip, s.
+        #[arg(long, default_value_t = 0.0)]
+        time: f32,
+        /// Render a contact sheet of this many frames spread over the clip.
+        #[arg(long)]
+        frames: Option<usize>,
+        /// Frames per row of the contact sheet.
+        #[arg(long, default_value_t = 4)]
+        columns: usize,
+        /// Width and height of each frame, pixels.
+        #[arg(long, default_value_t = 480)]
+        size: u32,
+        /// Frame the camera on this node and what hangs below it (e.g. `flower`).
+        #[arg(long)]
+        focus: Option<String>,
+        /// Output PNG (default: beside the file, <name>[-<clip>].png).
+        #[arg(short = 'o', long = "out")]
+        out: Option<PathBuf>,
+    },
     /// Print the JSON Schema of the species tables (as committed in species/schema.json).
     Schema,
 }
@@ -56,6 +82,18 @@ fn main() -> ExitCode {
                 resolution: Resolution { nu: resolution_u.max(2), nv: resolution_v },
             };
             run_build(&config)
+        }
+        Command::Preview { file, clip, time, frames, columns, size, focus, out } => {
+            match florigen::cli_preview(&file, clip.as_deref(), time, frames, columns, size, focus.as_deref(), out.as_deref()) {
+                Ok(path) => {
+                    println!("wrote {}", path.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
         }
         Command::Schema => {
             print!("{}", florigen::species::json_schema());

@@ -1,0 +1,161 @@
+//! Clip sampling per the glTF 2.0 specification (§3.11 and Appendix C):
+//! before the first key the first value holds, after the last key the last; STEP holds a key's
+//! value until the next key; LINEAR interpolates (rotations by spherical linear interpolation
+//! along the shorter arc); CUBICSPLINE is the cubic Hermite spline with tangents scaled by the
+//! key interval, its rotations normalised. Then node world transforms, morphed and skinned
+//! vertices follow.
+
+use super::{Asset, ChannelData, ClipData, Interp, Path_};
+use glam::{Mat3, Mat4, Quat, Vec3};
+
+/// Every node's local transform and morph weights at one instant.
+#[derive(Clone, Debug)]
+pub struct Pose {
+    pub translation: Vec<Vec3>,
+    pub rotation: Vec<Quat>,
+    pub scale: Vec<Vec3>,
+    pub weights: Vec<Vec<f32>>,
+}
+
+/// The value of one channel at time t (`width` floats).
+pub fn sample_channel(ch: &ChannelData, t: f32) -> Vec<f32> {
+    let w = ch.width;
+    let n = ch.times.len();
+    let stride = if ch.interpolation == Interp::CubicSpline { 3 * w } else { w };
+    // The value of key k (the middle element of a cubic-spline triplet).
+    let value = |k: usize| -> &[f32] {
+        let start = k * stride + if ch.interpolation == Interp::CubicSpline { w } else { 0 };
+        &ch.values[start..start + w]
+    };
+    if t <= ch.times[0] || n == 1 {
+        return value(0).to_vec();
+    }
+    if t >= ch.times[n - 1] {
+        return value(n - 1).to_vec();
+    }
+    // The key interval [k, k+1) containing t.
+    let k = ch.times.partition_point(|&x| x <= t) - 1;
+    let (t0, t1) = (ch.times[k], ch.times[k + 1]);
+    let dt = t1 - t0;
+    let s = (t - t0) / dt;
+    let out = match ch.interpolation {
+        Interp::Step => value(k).to_vec(),
+        Interp::Linear if ch.path == Path_::Rotation => {
+            let (a, b) = (Quat::from_slice(value(k)), Quat::from_slice(value(k + 1)));
+            a.normalize().slerp(b.normalize(), s).to_array().to_vec()
+        }
+        Interp::Linear => value(k).iter().zip(value(k + 1)).map(|(a, b)| a + (b - a) * s).collect(),
+        Interp::CubicSpline => {
+            let out_tangent = &ch.values[k * stride + 2 * w..k * stride + 3 * w];
+            let in_tangent = &ch.values[(k + 1) * stride..(k + 1) * stride + w];
+            let (s2, s3) = (s * s, s * s * s);
+            let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+            (0..w)
+                .map(|i| h00 * value(k)[i] + h10 * dt * out_tangent[i] + h01 * value(k + 1)[i] + h11 * dt * in_tangent[i])
+                .collect()
+        }
+    };
+    if ch.path == Path_::Rotation {
+        return Quat::from_slice(&out).normalize().to_array().to_vec();
+    }
+    out
+}
+
+impl Pose {
+    /// The rest pose: nodes' own transforms and default weights.
+    pub fn rest(asset: &Asset) -> Pose {
+        Pose {
+            translation: asset.nodes.iter().map(|n| n.translation).collect(),
+            rotation: asset.nodes.iter().map(|n| n.rotation).collect(),
+            scale: asset.nodes.iter().map(|n| n.scale).collect(),
+            weights: asset.nodes.iter().map(|n| n.weights.clone()).collect(),
+        }
+    }
+
+    /// The pose at time t of a clip (None: the rest pose). Channels override the rest values.
+    pub fn at(asset: &Asset, clip: Option<&ClipData>, t: f32) -> Pose {
+        let mut pose = Pose::rest(asset);
+        for ch in clip.map_or(&[][..], |c| &c.channels[..]) {
+            let v = sample_channel(ch, t);
+            match ch.path {
+                Path_::Translation => pose.translation[ch.node] = Vec3::from_slice(&v),
+                Path_::Rotation => pose.rotation[ch.node] = Quat::from_slice(&v),
+                Path_::Scale => pose.scale[ch.node] = Vec3::from_slice(&v),
+                Path_::Weights => pose.weights[ch.node] = v,
+            }
+        }
+        pose
+    }
+
+    /// Local matrix of node i.
+    pub fn local(&self, i: usize) -> Mat4 {
+        Mat4::from_scale_rotation_translation(self.scale[i], self.rotation[i], self.translation[i])
+    }
+
+    /// World matrix of every node (parents before children; nodes outside the scene relative to
+    /// their own parents all the same).
+    pub fn world(&self, asset: &Asset) -> Vec<Mat4> {
+        let mut parent = vec![None; asset.nodes.len()];
+        for (i, n) in asset.nodes.iter().enumerate() {
+            for &c in &n.children {
+                parent[c] = Some(i);
+            }
+        }
+        let mut world: Vec<Option<Mat4>> = vec![None; asset.nodes.len()];
+        fn resolve(i: usize, parent: &[Option<usize>], pose: &Pose, world: &mut Vec<Option<Mat4>>) -> Mat4 {
+            if let Some(m) = world[i] {
+                return m;
+            }
+            let m = match parent[i] {
+                Some(p) => resolve(p, parent, pose, world) * pose.local(i),
+                None => pose.local(i),
+            };
+            world[i] = Some(m);
+            m
+        }
+        (0..asset.nodes.len()).map(|i| resolve(i, &parent, self, &mut world)).collect()
+    }
+
+    /// World positions and normals of each primitive of node i's mesh, morphed and skinned.
+    pub fn vertices(&self, asset: &Asset, world: &[Mat4], i: usize) -> Vec<(Vec<Vec3>, Vec<Vec3>)> {
+        let Some(mesh) = asset.nodes[i].mesh else { return Vec::new() };
+        let weights = &self.weights[i];
+        let skin = asset.nodes[i].skin.map(|s| &asset.skins[s]);
+        let joint_matrices: Vec<Mat4> =
+            skin.map_or_else(Vec::new, |s| s.joints.iter().zip(&s.inverse_bind).map(|(&j, ib)| world[j] * *ib).collect());
+        asset.meshes[mesh]
+            .primitives
+            .iter()
+            .map(|prim| {
+                let mut positions = prim.positions.clone();
+                let mut normals = prim.normals.clone();
+                for (k, (dp, dn)) in prim.targets.iter().enumerate() {
+                    let w = weights.get(k).copied().unwrap_or(0.0);
+                    if w == 0.0 {
+                        continue;
+                    }
+                    for (p, d) in positions.iter_mut().zip(dp) {
+                        *p += *d * w;
+                    }
+                    for (n, d) in normals.iter_mut().zip(dn) {
+                        *n += *d * w;
+                    }
+                }
+                for v in 0..positions.len() {
+                    // A skinned mesh ignores its node's transform (spec §3.7.3).
+                    let m = if skin.is_some() && !prim.joints.is_empty() {
+                        let (j, w) = (prim.joints[v], prim.weights[v]);
+                        (0..4).fold(Mat4::ZERO, |acc, c| acc + joint_matrices[j[c] as usize] * w[c])
+                    } else {
+                        world[i]
+                    };
+                    positions[v] = m.transform_point3(positions[v]);
+                    if let Some(n) = normals.get_mut(v) {
+                        *n = (Mat3::from_mat4(m).inverse().transpose() * *n).normalize_or_zero();
+                    }
+                }
+                (positions, normals)
+            })
+            .collect()
+    }
+}
