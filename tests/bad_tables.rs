@@ -1,0 +1,172 @@
+//! Bad tables stop with a message naming the file, the field and what was wrong, a non-zero exit,
+//! and no output written or overwritten. One test per class of mistake.
+
+mod common;
+use common::*;
+use florigen::species::{self, TableProblem};
+use serde_json::{json, Value};
+
+fn tulip() -> Value {
+    serde_json::from_str(&std::fs::read_to_string(table_path("tulip")).unwrap()).unwrap()
+}
+
+/// The problems the library reports for a table text.
+fn problems(text: &str) -> Vec<TableProblem> {
+    species::parse(text).expect_err("table should be rejected")
+}
+
+fn problems_of(table: &Value) -> Vec<TableProblem> {
+    problems(&serde_json::to_string_pretty(table).unwrap())
+}
+
+fn has(problems: &[TableProblem], path: &str, fragment: &str) -> bool {
+    problems.iter().any(|p| p.path == path && p.message.contains(fragment))
+}
+
+#[test]
+fn every_bundled_table_is_valid() {
+    for name in SPECIES {
+        species::load(&table_path(name)).unwrap_or_else(|e| panic!("{e}"));
+    }
+}
+
+#[test]
+fn syntax_error_names_line_and_column() {
+    let p = problems("{\n  \"common_name\": \"x\",\n  oops\n}");
+    assert_eq!(p.len(), 1);
+    assert!(p[0].message.contains("line 3 column 3"), "{:?}", p[0]);
+}
+
+#[test]
+fn unknown_field_is_named_with_its_path() {
+    let mut t = tulip();
+    t["flower"]["whorls"][1]["colour"] = json!("#ffffff");
+    let p = problems_of(&t);
+    assert!(p[0].path == "flower.whorls[1].colour" && p[0].message.contains("unknown field `colour`, expected one of"), "{p:?}");
+}
+
+#[test]
+fn missing_field_is_named_with_its_path() {
+    let mut t = tulip();
+    t["stem"].as_object_mut().unwrap().remove("color");
+    let p = problems_of(&t);
+    assert!(p[0].path == "stem" && p[0].message.contains("missing field `color`"), "{p:?}");
+}
+
+#[test]
+fn wrong_type_says_what_was_expected() {
+    let mut t = tulip();
+    t["flower"]["whorls"][0]["count"] = json!("three");
+    let p = problems_of(&t);
+    assert!(p[0].path == "flower.whorls[0].count" && p[0].message.contains("expected u32"), "{p:?}");
+}
+
+#[test]
+fn negative_and_zero_lengths_are_rejected_with_the_value_found() {
+    let mut t = tulip();
+    t["flower"]["whorls"][0]["shapes"]["bud"]["width_m"] = json!(-0.1);
+    t["stem"]["segments"][2]["height_m"] = json!(0.0);
+    let p = problems_of(&t);
+    assert!(has(&p, "flower.whorls[0].shapes.bud.width_m", "must be > 0 (got -0.1)"), "{p:?}");
+    assert!(has(&p, "stem.segments[2].height_m", "must be > 0 (got 0)"), "{p:?}");
+    assert_eq!(p.len(), 2, "every problem reported, nothing else: {p:?}");
+}
+
+#[test]
+fn nan_is_not_a_number_json_accepts() {
+    // JSON has no NaN: a bare NaN is a syntax error, a quoted one a type error.
+    let text = serde_json::to_string_pretty(&tulip()).unwrap().replacen("0.6,", "NaN,", 1);
+    assert!(problems(&text)[0].message.contains("expected value"), "{:?}", problems(&text));
+    let mut t = tulip();
+    t["flower"]["petal_thickness_m"] = json!("NaN");
+    let p = problems_of(&t);
+    assert!(p[0].path == "flower.petal_thickness_m" && p[0].message.contains("expected f64"), "{p:?}");
+}
+
+#[test]
+fn absurd_counts_are_rejected() {
+    let mut t = tulip();
+    t["flower"]["whorls"][0]["count"] = json!(1_000_000);
+    let p = problems_of(&t);
+    assert!(has(&p, "flower.whorls[0].count", "must be in [1, 64] (got 1000000)"), "{p:?}");
+    assert!(has(&p, "flower.whorls", "at most 200 organs in all"), "{p:?}");
+    let mut t = tulip();
+    t["stem"]["segments"].as_array_mut().unwrap().pop();
+    assert!(has(&problems_of(&t), "stem.segments", "exactly 5 segments (got 4)"));
+}
+
+#[test]
+fn cross_field_rules_are_checked() {
+    let mut t = tulip();
+    t["flower"]["bloom"]["bloom_s"] = json!(1.0);
+    t["stem"]["segments"][3]["bottom_radius_m"] = json!(0.01);
+    t["flower"]["whorls"][0]["angles_deg"] = json!([0, 120]);
+    t["flower"]["whorls"][0]["shapes"]["bloom"]["widest_at"] = json!(0.9);
+    t["stem"]["color"] = json!("green");
+    let p = problems_of(&t);
+    assert!(has(&p, "flower.bloom.bloom_s", "must be later than opening_s"), "{p:?}");
+    assert!(has(&p, "stem.segments[3].bottom_radius_m", "previous segment's top_radius_m"), "{p:?}");
+    assert!(has(&p, "flower.whorls[0].angles_deg", "one angle per organ: 3 (got 2)"), "{p:?}");
+    assert!(has(&p, "flower.whorls[0].shapes.bloom.widest_at", "must be in [0.35, 0.65] (got 0.9)"), "{p:?}");
+    assert!(has(&p, "stem.color", "\"#rrggbb\""), "{p:?}");
+}
+
+#[test]
+fn cli_names_file_and_field_exits_non_zero_and_leaves_outputs_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut t = tulip();
+    t["flower"]["whorls"][0]["shapes"]["bud"]["length_m"] = json!(-1);
+    let bad = dir.path().join("rosa.json");
+    std::fs::write(&bad, serde_json::to_string(&t).unwrap()).unwrap();
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    let existing = out_dir.join("rosa.glb");
+    std::fs::write(&existing, b"previous build").unwrap();
+
+    let out = florigen().args(["build"]).arg(&bad).arg("lily").arg("-o").arg(&out_dir).output().unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let expected = format!("{}: flower.whorls[0].shapes.bud.length_m: must be > 0 (got -1)", bad.display());
+    assert!(stderr.contains(&expected), "{stderr}");
+    assert!(stderr.contains("1 failed"), "{stderr}");
+    assert_eq!(std::fs::read(&existing).unwrap(), b"previous build", "existing output untouched");
+    assert!(out_dir.join("lily.glb").exists(), "the other species is still built");
+    let leftovers: Vec<_> = std::fs::read_dir(&out_dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(leftovers.len(), 2, "no temporary files left: {leftovers:?}");
+}
+
+#[test]
+fn unknown_species_name_is_an_error_that_lists_where_it_looked() {
+    let out = florigen().args(["build", "rosa"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("rosa: no such species (looked for species/rosa.json)"));
+}
+
+#[test]
+fn a_new_species_needs_no_code_change() {
+    // A user's table under another name builds like a bundled one.
+    let dir = tempfile::tempdir().unwrap();
+    let mut t = tulip();
+    t["common_name"] = json!("Crocus-like test flower");
+    t["flower"]["whorls"][0]["count"] = json!(5);
+    let path = dir.path().join("my_crocus.json");
+    std::fs::write(&path, serde_json::to_string(&t).unwrap()).unwrap();
+    let out = florigen().arg("build").arg(&path).arg("-o").arg(dir.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (doc, _, _) = gltf::import(dir.path().join("my_crocus.glb")).unwrap();
+    assert_eq!(doc.nodes().filter(|n| n.name().is_some_and(|s| s.starts_with("petal.0."))).count(), 5);
+    assert_eq!(validate(&[dir.path().join("my_crocus.glb")])[0].errors, 0);
+}
+
+#[test]
+fn published_schema_matches_the_reader_and_tables_reference_it() {
+    let committed = std::fs::read_to_string(repo().join("species/schema.json")).unwrap();
+    assert_eq!(committed, species::json_schema(), "regenerate with: cargo run -- schema > species/schema.json");
+    for name in SPECIES {
+        assert_eq!(tulip_like(name)["$schema"], json!("schema.json"), "{name}");
+    }
+}
+
+fn tulip_like(name: &str) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(table_path(name)).unwrap()).unwrap()
+}

@@ -1,0 +1,129 @@
+//! Every generated file: clean in the Khronos validator, importable by the `gltf` crate with the
+//! nodes, meshes and textures the contract names, finite, above ground, and reproducible.
+
+mod common;
+use common::*;
+use florigen::gltf_reader::{self, Pose};
+
+#[test]
+fn every_species_passes_the_khronos_validator_with_no_errors_or_warnings() {
+    let files: Vec<_> = SPECIES.iter().map(|s| glb(s)).collect();
+    let reports = validate(&files);
+    assert_eq!(reports.len(), SPECIES.len(), "one report per file");
+    for r in &reports {
+        assert_eq!((r.errors, r.warnings), (0, 0), "{}: {:?}", r.file, r.messages);
+    }
+}
+
+#[test]
+fn validator_catches_broken_files_so_a_clean_report_means_something() {
+    let broken = repo().join("../shared/gltf-samples/broken_accessor_oob.glb");
+    if !broken.exists() {
+        // The shared samples sit beside the checkout in CI and in sessions; without them the
+        // same check runs on a file truncated here.
+        let tmp = tempfile::tempdir().unwrap();
+        let bytes = std::fs::read(glb("tulip")).unwrap();
+        let cut = tmp.path().join("cut.glb");
+        std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+        assert!(validate(&[cut])[0].errors > 0);
+        return;
+    }
+    assert!(validate(&[broken])[0].errors > 0);
+}
+
+#[test]
+fn gltf_importer_finds_the_contract_nodes_meshes_and_textures() {
+    for name in SPECIES {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let (doc, buffers, images) = gltf::import(glb(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let names: Vec<&str> = doc.nodes().filter_map(|n| n.name()).collect();
+        for required in ["stem", "flower", "receptacle", name] {
+            assert!(names.contains(&required), "{name}: node {required} missing");
+        }
+        let leaves = names.iter().filter(|n| n.starts_with("leaf.")).count();
+        assert_eq!(leaves, table.leaves.items.len(), "{name}: leaves");
+        for (w, whorl) in table.flower.whorls.iter().enumerate() {
+            let petals: Vec<_> = doc
+                .nodes()
+                .filter(|n| n.name().is_some_and(|s| s.starts_with(&format!("petal.{w}."))))
+                .collect();
+            assert_eq!(petals.len(), whorl.count as usize, "{name}: whorl {w}");
+            let meshes: std::collections::BTreeSet<_> = petals.iter().map(|p| p.mesh().unwrap().index()).collect();
+            assert_eq!(meshes.len(), 1, "{name}: petals of whorl {w} share one mesh");
+            let mesh = petals[0].mesh().unwrap();
+            let prim = mesh.primitives().next().unwrap();
+            assert_eq!(prim.morph_targets().len(), 2, "{name}: opening and bloom targets");
+            assert!(prim.material().double_sided(), "{name}: petals are double-sided");
+            assert!(prim.material().pbr_metallic_roughness().base_color_texture().is_some());
+        }
+        // Textures: stem, leaf, one per whorl; all embedded.
+        assert_eq!(images.len(), 2 + table.flower.whorls.len(), "{name}: images");
+        assert!(buffers.len() == 1 && matches!(doc.buffers().next().unwrap().source(), gltf::buffer::Source::Bin), "{name}: self-contained");
+        assert!(doc.animations().any(|a| a.name() == Some("bloom")), "{name}: bloom clip");
+    }
+}
+
+#[test]
+fn every_accessor_value_is_finite_and_normals_are_unit() {
+    for name in SPECIES {
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        for mesh in &asset.meshes {
+            for prim in &mesh.primitives {
+                assert!(prim.positions.iter().all(|p| p.is_finite()), "{name}/{}", mesh.name);
+                for n in &prim.normals {
+                    assert!((n.length() - 1.0).abs() < 1e-4, "{name}/{}: normal {n:?}", mesh.name);
+                }
+                for (dp, dn) in &prim.targets {
+                    assert!(dp.iter().chain(dn).all(|v| v.is_finite()));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn nothing_is_below_the_ground_in_the_bud_or_in_full_bloom() {
+    for name in SPECIES {
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        let bloom = asset.clip("bloom").unwrap();
+        for t in [0.0, bloom.duration() * 0.5, bloom.duration()] {
+            let pose = Pose::at(&asset, Some(bloom), t);
+            let world = pose.world(&asset);
+            for i in 0..asset.nodes.len() {
+                for (positions, _) in pose.vertices(&asset, &world, i) {
+                    let low = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+                    assert!(low >= -1e-4, "{name}: {} reaches y = {low} at t = {t}", asset.nodes[i].name);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn same_tables_give_byte_identical_files() {
+    let again = tempfile::tempdir().unwrap();
+    let out = florigen().args(["build", "-o"]).arg(again.path()).output().unwrap();
+    assert!(out.status.success());
+    for name in SPECIES {
+        let a = std::fs::read(glb(name)).unwrap();
+        let b = std::fs::read(again.path().join(format!("{name}.glb"))).unwrap();
+        assert!(a == b, "{name}: rebuilt file differs");
+    }
+}
+
+#[test]
+fn plant_proportions_match_the_tables() {
+    // Stem height, flower position and the open flower's size, read back from the file.
+    for name in SPECIES {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        let stem_height: f64 = table.stem.segments.iter().map(|s| s.height_m).sum();
+        let flower = asset.node("flower").unwrap();
+        assert!((asset.nodes[flower].translation.y as f64 - stem_height).abs() < 1e-5, "{name}: flower on the stem top");
+        let longest = table.flower.whorls.iter().map(|w| w.shapes.bloom.length_m).fold(0.0, f64::max);
+        let bloom = asset.clip("bloom").unwrap();
+        let (min, max) = florigen::preview::clip_bounds(&asset, Some(bloom), 2, Some(flower));
+        let size = (max - min).max_element() as f64;
+        assert!(size > 0.8 * longest && size < 2.6 * longest, "{name}: flower size {size} vs petal {longest}");
+    }
+}
