@@ -14,6 +14,7 @@ pub mod build;
 pub mod geometry;
 pub mod gltf_reader;
 pub mod gltf_writer;
+pub mod inspect;
 pub mod preview;
 pub mod scene;
 pub mod species;

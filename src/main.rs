@@ -64,6 +64,14 @@ enum Command {
         #[arg(short = 'o', long = "out")]
         out: Option<PathBuf>,
     },
+    /// Show what a .glb holds: nodes, meshes, draw calls, morph targets, clips, textures, sizes.
+    Inspect {
+        /// The .glb file.
+        file: PathBuf,
+        /// Print JSON for scripts instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print the JSON Schema of the species tables (as committed in species/schema.json).
     Schema,
 }
@@ -95,6 +103,20 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Inspect { file, json } => match florigen::gltf_reader::load(&file) {
+            Ok(asset) => {
+                if json {
+                    println!("{:#}", florigen::inspect::summary(&asset));
+                } else {
+                    print!("{}", florigen::inspect::report(&file.display().to_string(), &asset));
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Command::Schema => {
             print!("{}", florigen::species::json_schema());
             ExitCode::SUCCESS

@@ -27,6 +27,8 @@ pub struct Asset {
     pub materials: Vec<MaterialData>,
     /// Decoded images, RGBA8 (sRGB as stored).
     pub images: Vec<image::RgbaImage>,
+    /// Bytes of each image as stored in the file (encoded PNG/JPEG).
+    pub image_file_bytes: Vec<usize>,
     /// Texture index → image index.
     pub texture_images: Vec<usize>,
     pub skins: Vec<SkinData>,
@@ -143,9 +145,9 @@ impl Asset {
         self.nodes.iter().position(|n| n.name == name)
     }
 
-    /// Bytes of all images as stored.
+    /// Bytes of all images as stored in the file.
     pub fn image_bytes(&self) -> usize {
-        self.images.iter().map(|i| i.as_raw().len()).sum()
+        self.image_file_bytes.iter().sum()
     }
 }
 
@@ -156,7 +158,11 @@ fn fail(file: &Path, message: impl ToString) -> ReadError {
 /// Reads a `.glb` or `.gltf` file.
 pub fn load(path: &Path) -> Result<Asset, ReadError> {
     let bytes = std::fs::read(path).map_err(|e| fail(path, e))?;
-    let (doc, buffers, images) = gltf::import_slice(&bytes).map_err(|e| fail(path, e))?;
+    // gltf-json 1.4 can panic while validating some dangling indices (e.g. an attribute naming
+    // accessor 999); a reader of untrusted files must turn that into an error.
+    let imported = std::panic::catch_unwind(|| gltf::import_slice(&bytes))
+        .map_err(|_| fail(path, "invalid glTF: the importer failed on a dangling index"))?;
+    let (doc, buffers, images) = imported.map_err(|e| fail(path, e))?;
     let json_size = gltf::binary::Glb::from_slice(&bytes).map(|g| g.json.len()).unwrap_or(bytes.len());
     let data = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
 
@@ -169,6 +175,13 @@ pub fn load(path: &Path) -> Result<Asset, ReadError> {
     for image in images {
         asset.images.push(to_rgba(image).ok_or_else(|| fail(path, "unsupported image format"))?);
     }
+    asset.image_file_bytes = doc
+        .images()
+        .map(|i| match i.source() {
+            gltf::image::Source::View { view, .. } => view.length(),
+            gltf::image::Source::Uri { .. } => 0,
+        })
+        .collect();
     asset.texture_images = doc.textures().map(|t| t.source().index()).collect();
     for m in doc.materials() {
         let pbr = m.pbr_metallic_roughness();
