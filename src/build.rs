@@ -3,7 +3,9 @@
 //! requested species, keeps going past a failed one, and writes each file atomically (temporary
 //! file, then rename) so a failed build never leaves a half-written or clobbered `.glb`.
 
-use crate::animation::bloom;
+use crate::animation::fall::{self, FallReport, FallSettings};
+use crate::animation::{bloom, Clip};
+use crate::physics::Beaufort;
 use crate::geometry::bezier::Resolution;
 use crate::geometry::plant;
 use crate::scene::{self, Scene};
@@ -23,6 +25,10 @@ pub struct BuildConfig {
     pub out_dir: PathBuf,
     /// Tessellation of every petal and leaf patch.
     pub resolution: Resolution,
+    /// Also render a contact sheet per clip into `out_dir/previews/<species>-<clip>.png`.
+    pub previews: bool,
+    /// The wind of the `lifecycle` clip (default breeze).
+    pub lifecycle_wind: Beaufort,
 }
 
 impl Default for BuildConfig {
@@ -32,6 +38,8 @@ impl Default for BuildConfig {
             species_dir: PathBuf::from("species"),
             out_dir: PathBuf::from("out"),
             resolution: Resolution::default(),
+            previews: false,
+            lifecycle_wind: Beaufort::Breeze,
         }
     }
 }
@@ -54,6 +62,8 @@ pub struct Built {
     pub output: PathBuf,
     pub bytes: usize,
     pub seconds: f64,
+    /// One report per wind.
+    pub falls: Vec<FallReport>,
 }
 
 /// The tables to build: each input as a bundled species name or a path to a JSON table.
@@ -99,13 +109,30 @@ pub fn species_name(table_path: &Path) -> String {
     table_path.file_stem().map_or_else(|| "plant".into(), |s| s.to_string_lossy().into_owned())
 }
 
+/// Pause between the end of the bloom and the first release in `lifecycle`, s.
+pub const LIFECYCLE_PAUSE_S: f32 = 0.5;
+
 /// The whole pipeline for one table, in order:
-/// geometry first (animation tracks name the organs it places), then the clips, then the
-/// scene that binds meshes, nodes and clips together.
-pub fn plant_scene(name: &str, table: &SpeciesTable, resolution: Resolution) -> Scene {
-    let geometry = plant::grow(table, resolution);
-    let clips = vec![bloom::clip(table)];
-    scene::compose(name, table, &geometry, clips)
+/// geometry first (clips name the organs it places and the fall simulates its meshes), then
+/// bloom, the three falls and the lifecycle that strings them together, then the scene that
+/// binds meshes, nodes and clips.
+pub fn plant_scene(name: &str, table: &SpeciesTable, config: &BuildConfig) -> (Scene, Vec<FallReport>) {
+    let geometry = plant::grow(table, config.resolution);
+    let bloom = bloom::clip(table);
+    let settings = FallSettings::default();
+    let falls: Vec<_> = Beaufort::ALL.iter().map(|&wind| fall::simulate(table, &geometry, wind, &settings)).collect();
+    let mut clips = vec![bloom.clone()];
+    clips.extend(falls.iter().map(|f| fall::clip(f, &fall::clip_name(f.wind), 0.0, true)));
+    clips.push(lifecycle(&bloom, falls.iter().find(|f| f.wind == config.lifecycle_wind).expect("all winds simulated")));
+    let reports = falls.iter().map(fall::report).collect();
+    (scene::compose(name, table, &geometry, clips), reports)
+}
+
+/// Bloom, a pause, then the fall in the chosen wind (the bloom's weights already end open).
+fn lifecycle(bloom: &Clip, fall_result: &fall::FallResult) -> Clip {
+    let offset = bloom.duration() + LIFECYCLE_PAUSE_S;
+    let falling = fall::clip(fall_result, "lifecycle", offset as f64, false);
+    Clip { name: "lifecycle".into(), tracks: [bloom.tracks.clone(), falling.tracks].concat() }
 }
 
 /// Loads, builds and writes one species.
@@ -113,12 +140,15 @@ pub fn build_one(table_path: &Path, config: &BuildConfig) -> Result<Built, Build
     let started = Instant::now();
     let name = species_name(table_path);
     let table = species::load(table_path)?;
-    let scene = plant_scene(&name, &table, config.resolution);
+    let (scene, falls) = plant_scene(&name, &table, config);
     let output = config.out_dir.join(format!("{name}.glb"));
     let bytes = crate::gltf_writer::to_glb(&scene)
         .map_err(|e| BuildError::Output { file: output.clone(), message: e.to_string() })?;
     write_atomically(&output, &bytes)?;
-    Ok(Built { name, output, bytes: bytes.len(), seconds: started.elapsed().as_secs_f64() })
+    if config.previews {
+        write_previews(&name, &output, &config.out_dir.join("previews"))?;
+    }
+    Ok(Built { name, output, bytes: bytes.len(), seconds: started.elapsed().as_secs_f64(), falls })
 }
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
@@ -133,4 +163,21 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), BuildError> {
         let _ = std::fs::remove_file(&tmp);
         fail(e)
     })
+}
+
+/// Contact sheets of every clip of a written file, rendered from the file itself.
+pub fn write_previews(name: &str, glb: &Path, dir: &Path) -> Result<(), BuildError> {
+    use crate::preview::{contact_sheet, PreviewOptions};
+    let fail = |message: String| BuildError::Output { file: dir.to_path_buf(), message };
+    let asset = crate::gltf_reader::load(glb).map_err(|e| fail(e.to_string()))?;
+    std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
+    let opts = PreviewOptions { width: 240, height: 240, supersample: 2, ..Default::default() };
+    for clip in &asset.clips {
+        // The bloom happens in the head: frame the flower; other clips move over the plant.
+        let focus = if clip.name == "bloom" { asset.node("flower") } else { None };
+        let sheet = contact_sheet(&asset, Some(clip), 6, 6, focus, &opts);
+        let path = dir.join(format!("{name}-{}.png", clip.name));
+        sheet.save(&path).map_err(|e| fail(format!("{}: {e}", path.display())))?;
+    }
+    Ok(())
 }

@@ -31,6 +31,16 @@ enum Command {
         /// Folder of the bundled species tables.
         #[arg(long, default_value = "species")]
         species_dir: PathBuf,
+        /// Also write a contact sheet of every clip to DIR/previews/<species>-<clip>.png.
+        #[arg(long)]
+        previews: bool,
+        /// Print the fall figures per species and wind (release-to-rest time, descent speed,
+        /// drift, flutter frequency, keyframes before/after reduction, simulation time).
+        #[arg(long)]
+        report: bool,
+        /// Wind of the lifecycle clip: calm, breeze or strong.
+        #[arg(long, default_value = "breeze", value_parser = ["calm", "breeze", "strong"])]
+        wind: String,
         /// Tessellation intervals along each petal and leaf.
         #[arg(long, default_value_t = Resolution::default().nu, value_parser = clap::value_parser!(usize))]
         resolution_u: usize,
@@ -78,7 +88,7 @@ enum Command {
 
 fn main() -> ExitCode {
     match Cli::parse().command {
-        Command::Build { species, out, species_dir, resolution_u, resolution_v } => {
+        Command::Build { species, out, species_dir, previews, report, wind, resolution_u, resolution_v } => {
             if !(1..=256).contains(&resolution_u) || !(1..=256).contains(&resolution_v) {
                 eprintln!("error: --resolution-u and --resolution-v must be in 1..=256");
                 return ExitCode::from(2);
@@ -88,8 +98,10 @@ fn main() -> ExitCode {
                 species_dir,
                 out_dir: out,
                 resolution: Resolution { nu: resolution_u.max(2), nv: resolution_v },
+                previews,
+                lifecycle_wind: florigen::physics::Beaufort::from_name(&wind).expect("clap checked the name"),
             };
-            run_build(&config)
+            run_build(&config, report)
         }
         Command::Preview { file, clip, time, frames, columns, size, focus, out } => {
             match florigen::cli_preview(&file, clip.as_deref(), time, frames, columns, size, focus.as_deref(), out.as_deref()) {
@@ -124,7 +136,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_build(config: &BuildConfig) -> ExitCode {
+fn run_build(config: &BuildConfig, report: bool) -> ExitCode {
     let tables = match build::resolve_inputs(config) {
         Ok(t) => t,
         Err(e) => {
@@ -135,16 +147,20 @@ fn run_build(config: &BuildConfig) -> ExitCode {
     let started = std::time::Instant::now();
     let total = tables.len();
     let mut failed = 0;
+    let mut reports = Vec::new();
     for (k, table) in tables.iter().enumerate() {
         match build::build_one(table, config) {
-            Ok(b) => println!(
-                "[{}/{total}] {:<10} -> {} ({:.0} KiB, {:.2} s)",
-                k + 1,
-                b.name,
-                b.output.display(),
-                b.bytes as f64 / 1024.0,
-                b.seconds
-            ),
+            Ok(b) => {
+                println!(
+                    "[{}/{total}] {:<10} -> {} ({:.0} KiB, {:.2} s)",
+                    k + 1,
+                    b.name,
+                    b.output.display(),
+                    b.bytes as f64 / 1024.0,
+                    b.seconds
+                );
+                reports.push((b.name.clone(), b.falls));
+            }
             Err(e) => {
                 failed += 1;
                 eprintln!("[{}/{total}] {:<10} FAILED\nerror: {e}", k + 1, build::species_name(table));
@@ -152,11 +168,38 @@ fn run_build(config: &BuildConfig) -> ExitCode {
         }
     }
     let seconds = started.elapsed().as_secs_f64();
+    if report {
+        print_report(&reports);
+    }
     if failed == 0 {
         println!("built {total} species into {} in {seconds:.2} s", config.out_dir.display());
         ExitCode::SUCCESS
     } else {
         eprintln!("built {} of {total} species in {seconds:.2} s; {failed} failed", total - failed);
         ExitCode::FAILURE
+    }
+}
+
+fn print_report(reports: &[(String, Vec<florigen::animation::fall::FallReport>)]) {
+    println!(
+        "\n{:<10} {:<7} {:>9} {:>7} {:>10} {:>8} {:>9} {:>12} {:>8}",
+        "species", "wind", "rest s", "at rest", "descent", "drift", "flutter", "keys", "sim s"
+    );
+    for (name, falls) in reports {
+        for f in falls {
+            println!(
+                "{:<10} {:<7} {:>9.2} {:>7} {:>8.2}/s {:>7.2}m {:>7.2}Hz {:>5}->{:<6} {:>8.3}",
+                name,
+                f.wind.name(),
+                f.release_to_rest_s,
+                format!("{}/{}", f.petals_at_rest, f.petals),
+                f.descent_speed,
+                f.drift_m,
+                f.flutter_hz,
+                f.keys_before,
+                f.keys_after,
+                f.wall_s
+            );
+        }
     }
 }

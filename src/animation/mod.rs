@@ -1,7 +1,11 @@
 //! Animation: clips as plain keyframe tracks that name their target node. `bloom` opens the
-//! flower by morph weights (paper §3.1). Tracks hold only the keys their interpolation needs.
+//! flower by morph weights (paper §3.1); `fall` bakes the petals' simulated fall into node
+//! translation and rotation (paper §3.2), reduced by `keyframes`. Tracks hold only the keys
+//! their interpolation needs.
 
 pub mod bloom;
+pub mod fall;
+pub mod keyframes;
 
 use glam::{Quat, Vec3};
 
@@ -44,4 +48,14 @@ pub enum TrackValues {
 pub enum Interpolation {
     Linear,
     Step,
+}
+
+impl Clip {
+    /// This clip's tracks shifted later by `offset` seconds.
+    pub fn shifted(&self, offset: f32) -> Vec<Track> {
+        self.tracks
+            .iter()
+            .map(|t| Track { times: t.times.iter().map(|x| x + offset).collect(), ..t.clone() })
+            .collect()
+    }
 }

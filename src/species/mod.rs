@@ -36,6 +36,41 @@ pub struct SpeciesTable {
     pub stem: Stem,
     pub flower: Flower,
     pub leaves: Leaves,
+    /// How the petals detach and fall; every field has a default.
+    #[serde(default)]
+    pub fall: FallTable,
+}
+
+/// Detachment timing and the air model of the fall.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FallTable {
+    /// Air model: "thin_plate" (default, quasi-steady thin plate on the relative velocity) or
+    /// "paper" (the paper's facet drag plus a separate wind force).
+    pub aero: AeroChoice,
+    /// Time of the first release after the fall clip starts, s (default 0.3).
+    pub release_start_s: f64,
+    /// Delay between whorls, s (default 1.0): the outer whorl falls first.
+    pub whorl_interval_s: f64,
+    /// Delay between petals of one whorl, s (default 0.35).
+    pub petal_interval_s: f64,
+    /// Seeded extra delay per petal in [0, jitter], s (default 0.25).
+    pub jitter_s: f64,
+}
+
+impl Default for FallTable {
+    fn default() -> Self {
+        FallTable { aero: AeroChoice::ThinPlate, release_start_s: 0.3, whorl_interval_s: 1.0, petal_interval_s: 0.35, jitter_s: 0.25 }
+    }
+}
+
+/// Which air model the fall uses.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, JsonSchema, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum AeroChoice {
+    #[default]
+    ThinPlate,
+    Paper,
 }
 
 /// The stem: five chained 16-sided frustums (paper Fig. 4).

@@ -164,5 +164,10 @@ pub fn validate(table: &SpeciesTable) -> Vec<TableProblem> {
         c.range(&format!("{p}.azimuth_deg"), leaf.azimuth_deg, -360.0, false, 360.0);
         c.positive(&format!("{p}.scale"), leaf.scale, 4.0);
     }
+    let fall = &table.fall;
+    c.range("fall.release_start_s", fall.release_start_s, 0.0, false, 60.0);
+    c.range("fall.whorl_interval_s", fall.whorl_interval_s, 0.0, false, 60.0);
+    c.range("fall.petal_interval_s", fall.petal_interval_s, 0.0, false, 60.0);
+    c.range("fall.jitter_s", fall.jitter_s, 0.0, false, 60.0);
     c.problems
 }

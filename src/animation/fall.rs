@@ -1,0 +1,360 @@
+//! The fall clips (paper §3.2): after full bloom the petals detach, outer whorl first, and fall
+//! as rigid bodies in one of three winds; the simulation is baked into each petal node's
+//! translation and rotation, reduced to the keys LINEAR interpolation needs within
+//! [`Tolerance`] (1 mm, 1° by default).
+//!
+//! Each petal is its full-bloom mesh frozen at release, released from its pose on the flower
+//! at rest (so its motion is continuous with the still flower). Petals are simulated one after
+//! another in release order; those that landed raise the ground for the next (see
+//! `physics::contact`). The wind's gust history is shared by all petals of one clip.
+
+use super::keyframes::{reduce, same_hemisphere, Tolerance};
+use super::{Clip, Interpolation, Track, TrackValues};
+use crate::geometry::bezier::{self, Resolution};
+use crate::geometry::plant::{Placement, PlantGeometry};
+use crate::physics::contact::{Capsule, HeightField, Obstacles};
+use crate::physics::step::{step, BodyState, Inertia, StepParams};
+use crate::physics::{aero, AeroModel, Beaufort, RigidShell, Wind};
+use crate::species::{AeroChoice, SpeciesTable};
+use glam::{DQuat, DVec3};
+use rand::{Rng, SeedableRng};
+use std::time::Instant;
+
+/// Name of the fall clip in a wind: `fall_calm`, `fall_breeze`, `fall_strong`.
+pub fn clip_name(wind: Beaufort) -> String {
+    format!("fall_{}", wind.name())
+}
+
+/// Settings of a fall simulation.
+#[derive(Clone, Copy, Debug)]
+pub struct FallSettings {
+    pub step: StepParams,
+    /// Interval of the recorded samples before reduction, s (default 0.01).
+    pub sample_interval_s: f64,
+    /// Longest a petal is followed after release, s (default 30).
+    pub max_flight_s: f64,
+    /// Mean speed below which a petal on the ground counts as at rest, m/s (default 1 mm/s).
+    pub rest_speed: f64,
+    /// Mean angular speed below which it counts as at rest, rad/s (default 0.05).
+    pub rest_spin: f64,
+    /// Over how long that is judged, s (default 0.3).
+    pub rest_hold_s: f64,
+    pub tolerance: Tolerance,
+    /// Facets of the aerodynamic mesh (coarser than the rendered one; contacts use the
+    /// rendered vertices so that no drawn vertex goes below the ground).
+    pub aero_resolution: Resolution,
+}
+
+impl Default for FallSettings {
+    fn default() -> Self {
+        FallSettings {
+            step: StepParams::default(),
+            sample_interval_s: 0.01,
+            max_flight_s: 30.0,
+            rest_speed: 1e-3,
+            rest_spin: 0.05,
+            rest_hold_s: 0.3,
+            tolerance: Tolerance::default(),
+            aero_resolution: Resolution { nu: 8, nv: 4 },
+        }
+    }
+}
+
+/// One petal's baked fall, in the flower's frame (the node's parent).
+#[derive(Clone, Debug)]
+pub struct PetalFall {
+    pub node: String,
+    pub release_s: f64,
+    /// When it came to rest, s from the clip's start; None if it never did within the limit.
+    pub rest_s: Option<f64>,
+    /// Samples every `sample_interval_s` from release, node translation and rotation.
+    pub times: Vec<f64>,
+    pub translations: Vec<DVec3>,
+    pub rotations: Vec<DQuat>,
+    /// Indices of `times` kept as keys.
+    pub keys: Vec<usize>,
+    /// Height lost in the air divided by the time in the air, m/s.
+    pub descent_speed: f64,
+    /// Displacement of the centre of mass along the wind (+X), m.
+    pub drift_m: f64,
+    /// Oscillation frequency of the petal's tilt while airborne, Hz.
+    pub flutter_hz: f64,
+}
+
+/// All petals in one wind.
+#[derive(Clone, Debug)]
+pub struct FallResult {
+    pub wind: Beaufort,
+    pub petals: Vec<PetalFall>,
+    /// Wall-clock time of the simulation, s.
+    pub wall_s: f64,
+}
+
+impl FallResult {
+    pub fn duration(&self) -> f64 {
+        self.petals.iter().map(|p| p.rest_s.unwrap_or(p.release_s + p.times.last().copied().unwrap_or(0.0))).fold(0.0, f64::max)
+    }
+}
+
+fn aero_model(table: &SpeciesTable) -> AeroModel {
+    match table.fall.aero {
+        AeroChoice::ThinPlate => AeroModel::ThinPlate(aero::ThinPlate::default()),
+        AeroChoice::Paper => AeroModel::Paper(aero::PaperAero::default()),
+    }
+}
+
+/// Release times of every petal, `[whorl][petal]`, s from the clip's start: outer whorl first.
+pub fn release_times(table: &SpeciesTable) -> Vec<Vec<f64>> {
+    let f = &table.fall;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(table.seed ^ 0xfa11);
+    table
+        .flower
+        .whorls
+        .iter()
+        .enumerate()
+        .map(|(w, whorl)| {
+            (0..whorl.count)
+                .map(|i| {
+                    let jitter = if f.jitter_s > 0.0 { rng.gen_range(0.0..f.jitter_s) } else { 0.0 };
+                    f.release_start_s + w as f64 * f.whorl_interval_s + i as f64 * f.petal_interval_s + jitter
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Capsules around the stem's segments and the receptacle.
+fn obstacles(table: &SpeciesTable, plant: &PlantGeometry) -> Obstacles {
+    let axis = &plant.stem_axis;
+    let mut capsules: Vec<Capsule> = (0..axis.centres.len() - 1)
+        .map(|k| Capsule { a: axis.centres[k], b: axis.centres[k + 1], radius: axis.radii[k].max(axis.radii[k + 1]) })
+        .collect();
+    let r = table.flower.receptacle_radius_m;
+    let base = plant.flower.translation;
+    let up = plant.flower.rotation * DVec3::Y;
+    // Half the receptacle's radius: attached petals' bases sit at its rim and must not start
+    // inside the proxy.
+    capsules.push(Capsule { a: base, b: base + up * r, radius: 0.5 * r });
+    Obstacles { ground: HeightField::default(), has_ground: true, capsules }
+}
+
+/// Simulates every petal's fall in one wind.
+pub fn simulate(table: &SpeciesTable, plant: &PlantGeometry, wind_kind: Beaufort, settings: &FallSettings) -> FallResult {
+    let started = Instant::now();
+    let releases = release_times(table);
+    let mut params = settings.step;
+    params.aero = aero_model(table);
+    let sigma = table.flower.petal_areal_density_kg_m2;
+    let last_release = releases.iter().flatten().copied().fold(0.0, f64::max);
+    let wind = Wind::new(wind_kind, table.seed ^ 0x3173, last_release + settings.max_flight_s + 1.0);
+    let mut obstacles = obstacles(table, plant);
+
+    let mut order: Vec<(f64, usize, usize)> =
+        releases.iter().enumerate().flat_map(|(w, r)| r.iter().enumerate().map(move |(i, &t)| (t, w, i))).collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0));
+
+    let mut petals = Vec::new();
+    for (release, w, i) in order {
+        let whorl = &plant.whorls[w];
+        let bloom_surface = &whorl.set.surfaces[2];
+        let aero_surface = bezier::tessellate(&whorl.set.keys[2], settings.aero_resolution);
+        let mut shell = RigidShell::new(&aero_surface, sigma);
+        // Contacts on the drawn vertices, relative to the aerodynamic mesh's centre of mass.
+        shell.set_contact_vertices(bloom_surface.positions.iter().map(|p| p.as_dvec3()));
+        let placement = &whorl.set.placements[i];
+        let fall = fall_one(&shell, placement, &plant.flower, release, &params, &wind, &mut obstacles, settings);
+        petals.push(fall);
+    }
+    petals.sort_by(|a, b| a.node.cmp(&b.node));
+    FallResult { wind: wind_kind, petals, wall_s: started.elapsed().as_secs_f64() }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fall_one(
+    shell: &RigidShell,
+    placement: &Placement,
+    flower: &Placement,
+    release: f64,
+    params: &StepParams,
+    wind: &Wind,
+    obstacles: &mut Obstacles,
+    settings: &FallSettings,
+) -> PetalFall {
+    let inertia = Inertia::new(shell, &params.aero);
+    let mesh_rotation = flower.rotation * placement.rotation;
+    let mesh_origin = flower.apply(placement.translation);
+    let mut state = BodyState {
+        position: mesh_origin + mesh_rotation * shell.centre_of_mass,
+        orientation: mesh_rotation,
+        velocity: DVec3::ZERO,
+        angular_velocity: DVec3::ZERO,
+    };
+    let start = state.position;
+    let to_local = |s: &BodyState| {
+        let inv = flower.rotation.inverse();
+        let origin = s.position - s.orientation * shell.centre_of_mass;
+        (inv * (origin - flower.translation), (inv * s.orientation).normalize())
+    };
+    let mut times = vec![0.0];
+    let (t0, r0) = to_local(&state);
+    let mut translations = vec![t0];
+    let mut rotations = vec![r0];
+    let mut tilt = vec![(state.orientation * shell.mean_normal).x];
+
+    let dt = params.dt;
+    let per_sample = (settings.sample_interval_s / dt).round().max(1.0) as usize;
+    let steps = (settings.max_flight_s / dt) as usize;
+    // At rest: on the ground, and over `rest_hold_s` it moved less than the rest speed allows.
+    // Judged on displacement, not instantaneous velocity, which contact jitter keeps at ~1 mm/s
+    // while the petal stays put.
+    let mut window: Option<(f64, BodyState)> = None;
+    let mut rest_s = None;
+    let mut on_ground = false;
+    let mut touching_since: Option<f64> = None;
+    let mut landed_at = None;
+    for n in 1..=steps {
+        let t = release + n as f64 * dt;
+        let (next, touching) = step(shell, &inertia, &state, params, wind, obstacles, t);
+        state = next;
+        if touching.ground && landed_at.is_none() {
+            landed_at = Some(n as f64 * dt);
+        }
+        let mut resting = false;
+        // A petal caught on the stem rests there as well as one on the ground.
+        if touching.any() {
+            let touch_start = *touching_since.get_or_insert(t);
+            let (t0, s0) = *window.get_or_insert((t, state));
+            if t - t0 >= settings.rest_hold_s {
+                let moved = (state.position - s0.position).length() / (t - t0);
+                let turned = state.orientation.angle_between(s0.orientation) / (t - t0);
+                // A petal wedged between stem and ground can creep by contact jitter for ever;
+                // after two seconds in contact, five times the rest speed counts as rest.
+                let allowance = if t - touch_start > 2.0 { 5.0 } else { 1.0 };
+                resting = moved < allowance * settings.rest_speed && turned < allowance * settings.rest_spin;
+                window = Some((t, state));
+            }
+        } else {
+            window = None;
+            touching_since = None;
+        }
+        if n % per_sample == 0 || resting {
+            times.push(n as f64 * dt);
+            let (tr, ro) = to_local(&state);
+            translations.push(tr);
+            rotations.push(ro);
+            tilt.push((state.orientation * shell.mean_normal).x);
+        }
+        if resting {
+            rest_s = Some(t);
+            on_ground = touching.ground;
+            break;
+        }
+    }
+    // A petal at rest on the ground (not one caught on the stem) joins the ground the next ones
+    // land on.
+    if on_ground {
+        obstacles.ground.add_points(shell.vertices.iter().map(|v| state.position + state.orientation * *v));
+    }
+
+    same_hemisphere(&mut rotations);
+    let keys = reduce(&times, &translations, &rotations, settings.tolerance);
+    let air_time = landed_at.unwrap_or(*times.last().unwrap_or(&0.0)).max(1e-9);
+    let air_samples = times.iter().take_while(|&&t| t <= air_time).count();
+    PetalFall {
+        node: placement.name.clone(),
+        release_s: release,
+        rest_s,
+        descent_speed: (start.y - state.position.y).max(0.0) / air_time,
+        drift_m: state.position.x - start.x,
+        flutter_hz: oscillation_hz(&tilt[..air_samples.max(1)], settings.sample_interval_s),
+        times,
+        translations,
+        rotations,
+        keys,
+    }
+}
+
+/// Frequency of a signal's oscillation about its mean, from its mean crossings, Hz.
+pub fn oscillation_hz(signal: &[f64], dt: f64) -> f64 {
+    if signal.len() < 3 {
+        return 0.0;
+    }
+    let mean = signal.iter().sum::<f64>() / signal.len() as f64;
+    let crossings = signal.windows(2).filter(|w| (w[0] - mean) * (w[1] - mean) < 0.0).count();
+    crossings as f64 / 2.0 / (dt * (signal.len() - 1) as f64)
+}
+
+/// The clip of one wind: per petal, its bloom weights held, and translation and rotation keys
+/// (the attached pose until release, then the reduced simulation). `offset_s` shifts every key
+/// (for `lifecycle`); `with_weights` adds the held full-bloom weights.
+pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) -> Clip {
+    let mut tracks = Vec::new();
+    for petal in &result.petals {
+        let mut times = Vec::new();
+        let mut translations = Vec::new();
+        let mut rotations = Vec::new();
+        if petal.release_s > 0.0 || offset_s > 0.0 {
+            times.push(offset_s as f32);
+            translations.push(petal.translations[0].as_vec3());
+            rotations.push(petal.rotations[0].as_quat());
+        }
+        for &k in &petal.keys {
+            let t = (offset_s + petal.release_s + petal.times[k]) as f32;
+            if times.last().is_some_and(|&last| t <= last) {
+                continue;
+            }
+            times.push(t);
+            translations.push(petal.translations[k].as_vec3());
+            rotations.push(petal.rotations[k].as_quat().normalize());
+        }
+        if with_weights {
+            tracks.push(Track {
+                target: petal.node.clone(),
+                times: vec![offset_s as f32],
+                values: TrackValues::Weights { per_key: 2, values: vec![0.0, 1.0] },
+                interpolation: Interpolation::Step,
+            });
+        }
+        tracks.push(Track {
+            target: petal.node.clone(),
+            times: times.clone(),
+            values: TrackValues::Translation(translations),
+            interpolation: Interpolation::Linear,
+        });
+        tracks.push(Track { target: petal.node.clone(), times, values: TrackValues::Rotation(rotations), interpolation: Interpolation::Linear });
+    }
+    Clip { name: name.to_string(), tracks }
+}
+
+/// Summary figures of one fall, for `build --report`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FallReport {
+    pub wind: Beaufort,
+    /// Mean time from release to rest, s.
+    pub release_to_rest_s: f64,
+    pub petals_at_rest: usize,
+    pub petals: usize,
+    pub descent_speed: f64,
+    pub drift_m: f64,
+    pub flutter_hz: f64,
+    pub keys_before: usize,
+    pub keys_after: usize,
+    pub wall_s: f64,
+}
+
+pub fn report(result: &FallResult) -> FallReport {
+    let n = result.petals.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&PetalFall) -> f64| result.petals.iter().map(f).sum::<f64>() / n;
+    FallReport {
+        wind: result.wind,
+        release_to_rest_s: mean(&|p| p.rest_s.map_or(p.times.last().copied().unwrap_or(0.0), |r| r - p.release_s)),
+        petals_at_rest: result.petals.iter().filter(|p| p.rest_s.is_some()).count(),
+        petals: result.petals.len(),
+        descent_speed: mean(&|p| p.descent_speed),
+        drift_m: mean(&|p| p.drift_m),
+        flutter_hz: mean(&|p| p.flutter_hz),
+        keys_before: result.petals.iter().map(|p| p.times.len()).sum(),
+        keys_after: result.petals.iter().map(|p| p.keys.len()).sum(),
+        wall_s: result.wall_s,
+    }
+}

@@ -1,0 +1,97 @@
+//! Keyframe reduction for baked rigid motion: keeps the fewest samples such that LINEAR
+//! translation and spherical-linear rotation between kept keys stay within a stated error of
+//! every dropped sample.
+//!
+//! Greedy forward scan: from the last kept key, extend the span while every sample inside it is
+//! within tolerance; when a span fails, the sample before becomes a key. Alternatives: Douglas–
+//! Peucker (recursive split at the worst sample) keeps a similar number of keys but its worst
+//! case is quadratic in the clip; the greedy scan is linear in practice and never exceeds the
+//! tolerance by construction.
+
+use glam::{DQuat, DVec3};
+
+/// Error bounds of the reduced motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerance {
+    /// Largest translation error of the node, m (default 1 mm).
+    pub translation_m: f64,
+    /// Largest rotation error, radians (default 1°).
+    pub rotation_rad: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Tolerance { translation_m: 1e-3, rotation_rad: 1f64.to_radians() }
+    }
+}
+
+/// Quaternions made continuous: each one in the hemisphere of the previous, so that glTF's
+/// shorter-arc slerp follows the sampled path.
+pub fn same_hemisphere(rotations: &mut [DQuat]) {
+    for k in 1..rotations.len() {
+        if rotations[k].dot(rotations[k - 1]) < 0.0 {
+            rotations[k] = -rotations[k];
+        }
+    }
+}
+
+/// Indices of the samples to keep (always the first and the last).
+pub fn reduce(times: &[f64], translations: &[DVec3], rotations: &[DQuat], tol: Tolerance) -> Vec<usize> {
+    let n = times.len();
+    if n <= 2 {
+        return (0..n).collect();
+    }
+    let fits = |a: usize, b: usize| -> bool {
+        (a + 1..b).all(|k| {
+            let s = (times[k] - times[a]) / (times[b] - times[a]);
+            let t = translations[a].lerp(translations[b], s);
+            let r = rotations[a].slerp(rotations[b], s);
+            (t - translations[k]).length() <= tol.translation_m && r.angle_between(rotations[k]) <= tol.rotation_rad
+        })
+    };
+    let mut keep = vec![0];
+    let mut anchor = 0;
+    let mut end = 2;
+    while end < n {
+        if !fits(anchor, end) {
+            anchor = end - 1;
+            keep.push(anchor);
+        }
+        end += 1;
+    }
+    keep.push(n - 1);
+    keep
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_motion_needs_two_keys_and_a_turn_needs_more() {
+        let times: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
+        let line: Vec<DVec3> = times.iter().map(|&t| DVec3::new(t, -2.0 * t, 0.0)).collect();
+        let still = vec![DQuat::IDENTITY; 100];
+        assert_eq!(reduce(&times, &line, &still, Tolerance::default()), vec![0, 99]);
+        let spin: Vec<DQuat> = times.iter().map(|&t| DQuat::from_rotation_y(6.0 * t)).collect();
+        let keys = reduce(&times, &line, &spin, Tolerance::default());
+        assert!(keys.len() > 2 && keys.len() < 40, "{}", keys.len());
+    }
+
+    #[test]
+    fn reduced_motion_stays_within_tolerance() {
+        let times: Vec<f64> = (0..400).map(|k| k as f64 * 0.01).collect();
+        let path: Vec<DVec3> = times.iter().map(|&t| DVec3::new((3.0 * t).sin() * 0.1, -t, (2.0 * t).cos() * 0.05)).collect();
+        let mut rot: Vec<DQuat> = times.iter().map(|&t| DQuat::from_rotation_x((5.0 * t).sin()) * DQuat::from_rotation_y(t)).collect();
+        same_hemisphere(&mut rot);
+        let tol = Tolerance::default();
+        let keys = reduce(&times, &path, &rot, tol);
+        for w in keys.windows(2) {
+            for k in w[0]..=w[1] {
+                let s = (times[k] - times[w[0]]) / (times[w[1]] - times[w[0]]);
+                assert!((path[w[0]].lerp(path[w[1]], s) - path[k]).length() <= tol.translation_m + 1e-12);
+                assert!(rot[w[0]].slerp(rot[w[1]], s).angle_between(rot[k]) <= tol.rotation_rad + 1e-9);
+            }
+        }
+    }
+}

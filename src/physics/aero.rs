@@ -1,0 +1,195 @@
+//! Air forces on a petal, summed over its facets, with the torque τ = Σ (rᵢ − x) × Fᵢ (paper
+//! eq. 11).
+//!
+//! Default, [`ThinPlate`]: quasi-steady thin-plate aerodynamics per facet on the velocity
+//! relative to the air, uᵢ = v + ω×rᵢ − w(pᵢ, t), after Andersen, Pesavento & Wang 2005
+//! (J. Fluid Mech. 541, 65–90), generalised to 3D facet by facet as MuJoCo's ellipsoid fluid
+//! model does:
+//! - normal pressure drag −½ρ·C_N·A·(n·u)|n·u|·n (a plate's pressure acts along its normal),
+//! - skin friction −½ρ·C_F·A·|u_t|·u_t along the plate,
+//! - circulation (Kutta) lift ½ρ·C_K·A·(n·û)·((n×û)×u), perpendicular to u, ∝ sin 2α,
+//! - added mass along the mean normal (in `step`), which slows the flutter's turns.
+//! Rotation enters through ω×rᵢ, so spinning facets feel drag and lift too (rotational damping
+//! and the Magnus-like rotational lift of APW).
+//!
+//! The paper's model, [`PaperAero`], is kept as printed, with two repairs said here: its facet
+//! drag k·(n·v)·v does positive work whenever n·v < 0, so |n·v| is used; and it acts on the
+//! petal's own velocity, with the wind as a separate force ½·C·ρ·|w|²·S (eq. 10). That separate
+//! force is only consistent because the drag ignores the air's motion: once drag uses the
+//! relative velocity (the default model), a wind force on top counts the wind twice (in a 12 m/s
+//! wind about 170× a petal's weight, and it never vanishes as the petal catches up with the air).
+
+use super::shell::RigidShell;
+use super::AIR_DENSITY;
+use glam::{DQuat, DVec3};
+
+/// Quasi-steady thin-plate coefficients (dimensionless).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThinPlate {
+    /// Normal (pressure) drag coefficient of a plate broadside to the flow; 1.17 for a flat
+    /// plate at high Reynolds number (Hoerner 1965), default 1.2.
+    pub normal_drag: f64,
+    /// Skin-friction coefficient for flow along the plate; default 0.05 (laminar plate at
+    /// Re ~ 10⁴: 1.33/√Re ≈ 0.013 per side, raised for the petal's roughness and curvature).
+    pub friction: f64,
+    /// Circulation lift coefficient; default 1.0 (APW's translational circulation term fits
+    /// C_T ≈ 1.2; thin-airfoil theory gives π·sin 2α at small α, which stalls well below that).
+    pub lift: f64,
+    /// Include added mass along the plate normal (default true).
+    pub added_mass: bool,
+}
+
+impl Default for ThinPlate {
+    fn default() -> Self {
+        ThinPlate { normal_drag: 1.2, friction: 0.05, lift: 1.0, added_mass: true }
+    }
+}
+
+/// The paper's model: facet drag on the petal's own velocity plus a separate wind force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PaperAero {
+    /// Air damping coefficient per unit petal area, kg/m³ (k = this × S). Default ½ρC_N with
+    /// C_N = 1.2, which gives the same broadside terminal speed as the thin plate.
+    pub damping_per_area: f64,
+    /// Wind force coefficient C in ½·C·ρ·v²·S; default 1.2.
+    pub wind_coefficient: f64,
+}
+
+impl Default for PaperAero {
+    fn default() -> Self {
+        PaperAero { damping_per_area: 0.5 * AIR_DENSITY * 1.2, wind_coefficient: 1.2 }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AeroModel {
+    ThinPlate(ThinPlate),
+    Paper(PaperAero),
+}
+
+impl Default for AeroModel {
+    fn default() -> Self {
+        AeroModel::ThinPlate(ThinPlate::default())
+    }
+}
+
+/// Net air force (N) and torque about the centre of mass (N·m), world frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AirLoad {
+    pub force: DVec3,
+    pub torque: DVec3,
+}
+
+/// The air load on a petal at position `x` (its centre of mass), orientation `q`, velocity `v`
+/// and angular velocity `omega`, in the wind field `wind` (m/s at a world point).
+pub fn air_load(
+    model: &AeroModel,
+    shell: &RigidShell,
+    x: DVec3,
+    q: DQuat,
+    v: DVec3,
+    omega: DVec3,
+    wind: impl Fn(DVec3) -> DVec3,
+) -> AirLoad {
+    let mut load = AirLoad::default();
+    let half_rho = 0.5 * AIR_DENSITY;
+    for facet in &shell.facets {
+        let r = q * facet.centroid;
+        let n = q * facet.normal;
+        let facet_velocity = v + omega.cross(r);
+        let w = wind(x + r);
+        let force = match model {
+            AeroModel::ThinPlate(p) => {
+                let u = facet_velocity - w;
+                let un = n.dot(u);
+                let tangential = u - n * un;
+                let mut f = -n * (half_rho * p.normal_drag * facet.area * un * un.abs())
+                    - tangential * (half_rho * p.friction * facet.area * tangential.length());
+                let speed = u.length();
+                if speed > 1e-9 {
+                    let dir = u / speed;
+                    f += n.cross(dir).cross(u) * (half_rho * p.lift * facet.area * n.dot(dir));
+                }
+                f
+            }
+            AeroModel::Paper(p) => {
+                // Eq. (8)–(9): F_d = Σ fᵢ·sᵢ/S with fᵢ = −k|n·vᵢ|vᵢ and k = damping × S, so each
+                // facet carries −damping·sᵢ·|n·vᵢ|·vᵢ. Eq. (10): the wind force on the windward
+                // area, shared among facets by their projected area.
+                let drag = -facet_velocity * (p.damping_per_area * facet.area * n.dot(facet_velocity).abs());
+                let speed = w.length();
+                let wind_force = if speed > 1e-12 {
+                    w * (half_rho * p.wind_coefficient * speed * facet.area * n.dot(w / speed).abs())
+                } else {
+                    DVec3::ZERO
+                };
+                drag + wind_force
+            }
+        };
+        load.force += force;
+        load.torque += r.cross(force);
+    }
+    load
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Surface;
+    use glam::{Vec2, Vec3};
+
+    fn square() -> RigidShell {
+        let mut s = Surface::default();
+        for (x, z) in [(-0.02, -0.02), (0.02, -0.02), (0.02, 0.02), (-0.02, 0.02)] {
+            s.positions.push(Vec3::new(x, 0.0, z));
+            s.normals.push(Vec3::Y);
+            s.uvs.push(Vec2::ZERO);
+        }
+        s.indices = vec![0, 2, 1, 0, 3, 2];
+        RigidShell::new(&s, 0.1)
+    }
+
+    #[test]
+    fn broadside_drag_is_half_rho_cn_a_v_squared_against_the_motion() {
+        let shell = square();
+        let model = AeroModel::default();
+        let load = air_load(&model, &shell, DVec3::ZERO, DQuat::IDENTITY, DVec3::new(0.0, -1.0, 0.0), DVec3::ZERO, |_| DVec3::ZERO);
+        let want = 0.5 * AIR_DENSITY * 1.2 * 0.04 * 0.04;
+        assert!((load.force - DVec3::new(0.0, want, 0.0)).length() < 1e-12, "{:?}", load.force);
+        assert!(load.torque.length() < 1e-15);
+    }
+
+    #[test]
+    fn lift_is_perpendicular_to_the_relative_velocity_and_upwards_for_a_gliding_plate() {
+        let shell = square();
+        let model = AeroModel::ThinPlate(ThinPlate { normal_drag: 0.0, friction: 0.0, lift: 1.0, added_mass: false });
+        let v = DVec3::new(1.0, -0.2, 0.0);
+        let load = air_load(&model, &shell, DVec3::ZERO, DQuat::IDENTITY, v, DVec3::ZERO, |_| DVec3::ZERO);
+        assert!(load.force.dot(v).abs() < 1e-12, "lift does no work");
+        assert!(load.force.y > 0.0, "{:?}", load.force);
+    }
+
+    #[test]
+    fn thin_plate_sees_only_the_relative_velocity() {
+        let shell = square();
+        let model = AeroModel::default();
+        let w = DVec3::new(5.0, 0.3, -1.0);
+        let moving = air_load(&model, &shell, DVec3::ZERO, DQuat::from_rotation_x(0.4), w + DVec3::Y, DVec3::new(0.0, 2.0, 1.0), |_| w);
+        let still = air_load(&model, &shell, DVec3::ZERO, DQuat::from_rotation_x(0.4), DVec3::Y, DVec3::new(0.0, 2.0, 1.0), |_| DVec3::ZERO);
+        assert!((moving.force - still.force).length() < 1e-12 && (moving.torque - still.torque).length() < 1e-12);
+    }
+
+    #[test]
+    fn paper_drag_with_absolute_value_never_does_positive_work() {
+        let shell = square();
+        let model = AeroModel::Paper(PaperAero::default());
+        for k in 0..50 {
+            let a = k as f64 * 0.37;
+            let v = DVec3::new(a.cos(), (1.3 * a).sin(), (0.7 * a).cos());
+            let omega = DVec3::new((0.5 * a).sin(), a.cos(), 0.2) * 10.0;
+            let q = DQuat::from_euler(glam::EulerRot::XYZ, a, 0.5 * a, 0.1);
+            let load = air_load(&model, &shell, DVec3::ZERO, q, v, omega, |_| DVec3::ZERO);
+            assert!(load.force.dot(v) + load.torque.dot(omega) <= 1e-15, "power at k={k}");
+        }
+    }
+}
