@@ -227,9 +227,11 @@ fn fall_one(
             if t - t0 >= settings.rest_hold_s {
                 let moved = (state.position - s0.position).length() / (t - t0);
                 let turned = state.orientation.angle_between(s0.orientation) / (t - t0);
-                // A petal wedged between stem and ground can creep by contact jitter for ever;
-                // after two seconds in contact, five times the rest speed counts as rest.
-                let allowance = if t - touch_start > 2.0 { 5.0 } else { 1.0 };
+                // A petal wedged between stem, ground and other petals can creep by contact
+                // jitter for ever; the longer it has lain there, the more creep counts as rest
+                // (×5 after 2 s, ×20 after 4 s in contact). The file then holds it still.
+                let lain = t - touch_start;
+                let allowance = if lain > 4.0 { 20.0 } else if lain > 2.0 { 5.0 } else { 1.0 };
                 resting = moved < allowance * settings.rest_speed && turned < allowance * settings.rest_spin;
                 window = Some((t, state));
             }

@@ -2,7 +2,8 @@
 //!
 //! - The ground y = 0, raised by a height field of the petals that already landed (cells of
 //!   [`HeightField::CELL_M`]), so later petals come to lie on earlier ones instead of through
-//!   them. Error: up to one cell (5 mm) sideways and the landed petal's cupping within a cell.
+//!   them. Error: up to one cell (5 mm) sideways and the landed petal's cupping within a cell;
+//!   between cell centres the field is bilinear, so it has no steps to catch on.
 //! - The stem as capsules along its five segments, and the receptacle as a sphere.
 //! Every mesh vertex is tested; penetration is removed by moving the petal out along the contact
 //! normal, then inelastic normal impulses with Coulomb friction act at each contact (two
@@ -54,9 +55,19 @@ impl HeightField {
         (i >= 0 && k >= 0 && i < n && k < n).then(|| (i * n + k) as usize)
     }
 
-    /// Ground height at (x, z), m (≥ 0).
+    /// Ground height at (x, z), m (≥ 0): bilinear between cell centres, so a petal slides
+    /// over the edge of one below instead of catching on a step.
     pub fn height(&self, x: f64, z: f64) -> f64 {
-        self.index(x, z).map_or(0.0, |i| self.heights[i])
+        let (fx, fz) = (x / Self::CELL_M - 0.5, z / Self::CELL_M - 0.5);
+        let (x0, z0) = (fx.floor(), fz.floor());
+        let (sx, sz) = (fx - x0, fz - z0);
+        let at = |dx: f64, dz: f64| {
+            let (cx, cz) = ((x0 + dx + 0.5) * Self::CELL_M, (z0 + dz + 0.5) * Self::CELL_M);
+            self.index(cx, cz).map_or(0.0, |i| self.heights[i])
+        };
+        let near = at(0.0, 0.0) + (at(1.0, 0.0) - at(0.0, 0.0)) * sx;
+        let far = at(0.0, 1.0) + (at(1.0, 1.0) - at(0.0, 1.0)) * sx;
+        near + (far - near) * sz
     }
 
     /// Raises the field to include these points (a landed petal's vertices).
