@@ -137,11 +137,15 @@ pub fn subtree(asset: &Asset, root: usize) -> Vec<usize> {
     out
 }
 
-/// Renders one frame of a clip (None: the rest pose) with the given camera.
+/// Renders one frame of a clip (None: the rest pose) with the given camera; the ground is
+/// drawn under the camera's target.
 pub fn render(asset: &Asset, clip: Option<&ClipData>, t: f32, camera: &Camera, opts: &PreviewOptions) -> RgbImage {
     let pose = Pose::at(asset, clip, t);
-    let (mut tris, min, max) = gather(asset, &pose);
-    add_ground(&mut tris, min, max);
+    let (mut tris, _, _) = gather(asset, &pose);
+    let reach = (camera.eye - camera.target).length() * 0.6;
+    // Checker cells scale with the view so they neither vanish nor shimmer.
+    let cell = (reach * 0.06).max(0.02);
+    add_ground(&mut tris, camera.target - Vec3::splat(reach), camera.target + Vec3::splat(reach));
     let textures: Vec<LinearTexture> = asset.images.iter().map(LinearTexture::new).collect();
     let ss = opts.supersample.max(1);
     let (w, h) = (opts.width * ss, opts.height * ss);
@@ -202,8 +206,8 @@ pub fn render(asset: &Asset, clip: Option<&ClipData>, t: f32, camera: &Camera, o
                 let uv = tri.uv[0] * w0 + tri.uv[1] * w1 + tri.uv[2] * w2;
                 let albedo = match tri.material {
                     Shading::Ground => {
-                        let cell = ((world.x / 0.05).floor() + (world.z / 0.05).floor()) as i64;
-                        if cell.rem_euclid(2) == 0 { Vec3::new(0.42, 0.40, 0.36) } else { Vec3::new(0.36, 0.34, 0.30) }
+                        let index = ((world.x / cell).floor() + (world.z / cell).floor()) as i64;
+                        if index.rem_euclid(2) == 0 { Vec3::new(0.42, 0.40, 0.36) } else { Vec3::new(0.36, 0.34, 0.30) }
                     }
                     Shading::Material(m) => {
                         let mat = &asset.materials[m];
@@ -227,13 +231,23 @@ fn edge(a: Vec3, b: Vec3, p: Vec3) -> f32 {
     (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)
 }
 
+/// The ground as a grid of small quads: triangles reaching behind the camera are dropped whole
+/// (there is no near-plane clipping), so small ones leave no holes in view.
 fn add_ground(tris: &mut Vec<Triangle>, min: Vec3, max: Vec3) {
     let centre = (min + max) * 0.5;
     let half = ((max - min).length()).max(0.05) * 1.2;
-    let corner = |sx: f32, sz: f32| Vec3::new(centre.x + sx * half, 0.0, centre.z + sz * half);
-    let (a, b, c, d) = (corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0));
-    for p in [[a, c, b], [a, d, c]] {
-        tris.push(Triangle { p, n: [Vec3::Y; 3], uv: [Vec2::ZERO; 3], material: Shading::Ground });
+    let cells = 24;
+    let corner = |i: usize, k: usize| {
+        let (u, v) = (i as f32 / cells as f32 * 2.0 - 1.0, k as f32 / cells as f32 * 2.0 - 1.0);
+        Vec3::new(centre.x + u * half, 0.0, centre.z + v * half)
+    };
+    for i in 0..cells {
+        for k in 0..cells {
+            let (a, b, c, d) = (corner(i, k), corner(i + 1, k), corner(i + 1, k + 1), corner(i, k + 1));
+            for p in [[a, c, b], [a, d, c]] {
+                tris.push(Triangle { p, n: [Vec3::Y; 3], uv: [Vec2::ZERO; 3], material: Shading::Ground });
+            }
+        }
     }
 }
 
@@ -301,6 +315,11 @@ pub fn contact_sheet(
     let columns = columns.clamp(1, frames);
     let rows = frames.div_ceil(columns);
     let (min, max) = clip_bounds(asset, clip, 12, focus);
+    // Petals blown far downwind leave the picture rather than shrink the plant to a dot: the
+    // view covers the rest pose and at most its own size again around it.
+    let (rest_min, rest_max) = clip_bounds(asset, None, 1, focus);
+    let grow = (rest_max - rest_min).max_element();
+    let (min, max) = (min.max(rest_min - Vec3::splat(grow)), max.min(rest_max + Vec3::splat(grow)));
     let camera = Camera::framing(min, max, opts);
     let duration = clip.map_or(0.0, |c| c.duration());
     let mut sheet = RgbImage::new(opts.width * columns as u32, opts.height * rows as u32);

@@ -211,6 +211,7 @@ fn fall_one(
     let mut rest_s = None;
     let mut on_ground = false;
     let mut touching_since: Option<f64> = None;
+    let mut last_touch = f64::NEG_INFINITY;
     let mut landed_at = None;
     for n in 1..=steps {
         let t = release + n as f64 * dt;
@@ -222,6 +223,10 @@ fn fall_one(
         let mut resting = false;
         // A petal caught on the stem rests there as well as one on the ground.
         if touching.any() {
+            last_touch = t;
+        }
+        // Contact flickers for a step or two while a petal rocks; 50 ms off the ground is flight.
+        if t - last_touch < 0.05 {
             let touch_start = *touching_since.get_or_insert(t);
             let (t0, s0) = *window.get_or_insert((t, state));
             if t - t0 >= settings.rest_hold_s {
@@ -248,7 +253,7 @@ fn fall_one(
         }
         if resting {
             rest_s = Some(t);
-            on_ground = touching.ground;
+            on_ground = touching.ground || state.position.y < shell.bounding_radius;
             break;
         }
     }
