@@ -66,6 +66,10 @@ pub struct Inertia {
     pub inv_inertia: DMat3,
     /// Inverse of the plain inertia (contacts act on the petal itself).
     pub inv_body_inertia: DMat3,
+    /// Added mass along `added_mass_axis`, kg (0 without).
+    pub added_mass: f64,
+    /// Body-frame axis of the added mass (the mean normal).
+    pub added_mass_axis: DVec3,
 }
 
 impl Inertia {
@@ -79,7 +83,15 @@ impl Inertia {
         let m = shell.mass;
         let inv_mass_matrix = (DMat3::IDENTITY - nn * (m_a / (m + m_a))) * (1.0 / m);
         let inertia = shell.inertia + in_plane * i_a;
-        Inertia { mass: m, inv_mass_matrix, inertia, inv_inertia: inertia.inverse(), inv_body_inertia: shell.inertia.inverse() }
+        Inertia {
+            mass: m,
+            inv_mass_matrix,
+            inertia,
+            inv_inertia: inertia.inverse(),
+            inv_body_inertia: shell.inertia.inverse(),
+            added_mass: m_a,
+            added_mass_axis: n,
+        }
     }
 }
 
@@ -98,15 +110,29 @@ pub fn step(
     let rot = DMat3::from_quat(q);
     let load = air_load(&params.aero, shell, state.position, q, state.velocity, state.angular_velocity, |p| wind.at(p, t));
 
+    // The entrained air's momentum A·u (A = m_a·n nᵀ, u relative to the air) turns with the
+    // petal (Kirchhoff's equations): d(M v)/dt = F gives the force −ω×(A u) + A(ω×u), and the
+    // Munk moment (A u) × u turns a plate broadside to its motion. With both, the added mass
+    // exchanges energy with the body instead of creating it.
+    let (added_force, munk) = if inertia.added_mass > 0.0 {
+        let n = q * inertia.added_mass_axis;
+        let u = state.velocity - wind.at(state.position, t);
+        let omega = state.angular_velocity;
+        let a_u = n * (inertia.added_mass * n.dot(u));
+        let a_omega_u = n * (inertia.added_mass * n.dot(omega.cross(u)));
+        (a_omega_u - omega.cross(a_u), a_u.cross(u))
+    } else {
+        (DVec3::ZERO, DVec3::ZERO)
+    };
     let inv_m = rot * inertia.inv_mass_matrix * rot.transpose();
-    let velocity = state.velocity + inv_m * (load.force + params.gravity * inertia.mass) * dt;
+    let velocity = state.velocity + inv_m * (load.force + added_force + params.gravity * inertia.mass) * dt;
 
     let angular_velocity = if params.lock_rotation {
         DVec3::ZERO
     } else {
         let omega_b = q.inverse() * state.angular_velocity;
         let omega_b = gyroscopic(&inertia.inertia, &inertia.inv_inertia, omega_b, dt);
-        let torque_b = q.inverse() * load.torque;
+        let torque_b = q.inverse() * (load.torque + munk);
         q * (omega_b + inertia.inv_inertia * torque_b * dt)
     };
 
@@ -133,8 +159,12 @@ fn gyroscopic(inertia: &DMat3, inv: &DMat3, omega: DVec3, dt: f64) -> DVec3 {
     }
 }
 
-/// Kinetic energy of a state, J (translational + rotational, without added mass).
-pub fn kinetic_energy(shell: &RigidShell, state: &BodyState) -> f64 {
-    let omega_b = state.orientation.inverse() * state.angular_velocity;
-    0.5 * shell.mass * state.velocity.length_squared() + 0.5 * omega_b.dot(shell.inertia * omega_b)
+impl Inertia {
+    /// Kinetic energy of body and entrained air, J: ½vᵀ(m + A)v + ½ωᵀIω (still air).
+    pub fn kinetic_energy(&self, state: &BodyState) -> f64 {
+        let v_b = state.orientation.inverse() * state.velocity;
+        let omega_b = state.orientation.inverse() * state.angular_velocity;
+        let along = v_b.dot(self.added_mass_axis);
+        0.5 * self.mass * v_b.length_squared() + 0.5 * self.added_mass * along * along + 0.5 * omega_b.dot(self.inertia * omega_b)
+    }
 }
