@@ -31,6 +31,9 @@ pub struct FallSettings {
     pub step: StepParams,
     /// Interval of the recorded samples before reduction, s (default 0.01).
     pub sample_interval_s: f64,
+    /// Interval while touching the ground, s (default 0.002): a petal rocking on landing turns
+    /// fast, and interpolating 10 ms apart would cut a fraction of a millimetre into the ground.
+    pub contact_sample_interval_s: f64,
     /// Longest a petal is followed after release, s (default 30).
     pub max_flight_s: f64,
     /// Mean speed below which a petal on the ground counts as at rest, m/s (default 1 mm/s).
@@ -50,11 +53,13 @@ impl Default for FallSettings {
         FallSettings {
             step: StepParams::default(),
             sample_interval_s: 0.01,
+            contact_sample_interval_s: 0.002,
             max_flight_s: 30.0,
             rest_speed: 1e-3,
             rest_spin: 0.05,
             rest_hold_s: 0.3,
-            tolerance: Tolerance::default(),
+            // 0.1 mm of the 1 mm budget is kept for lifting keys clear of the ground.
+            tolerance: Tolerance { translation_m: 0.9e-3, ..Tolerance::default() },
             aero_resolution: Resolution { nu: 8, nv: 4 },
         }
     }
@@ -203,6 +208,7 @@ fn fall_one(
 
     let dt = params.dt;
     let per_sample = (settings.sample_interval_s / dt).round().max(1.0) as usize;
+    let per_contact_sample = (settings.contact_sample_interval_s / dt).round().max(1.0) as usize;
     let steps = (settings.max_flight_s / dt) as usize;
     // At rest: on the ground, and over `rest_hold_s` it moved less than the rest speed allows.
     // Judged on displacement, not instantaneous velocity, which contact jitter keeps at ~1 mm/s
@@ -221,8 +227,8 @@ fn fall_one(
             landed_at = Some(n as f64 * dt);
         }
         let mut resting = false;
-        // A petal caught on the stem rests there as well as one on the ground.
-        if touching.any() {
+        // Only the ground holds a petal at rest: one caught on the stem slides off it.
+        if touching.ground {
             last_touch = t;
         }
         // Contact flickers for a step or two while a petal rocks; 50 ms off the ground is flight.
@@ -244,7 +250,8 @@ fn fall_one(
             window = None;
             touching_since = None;
         }
-        if n % per_sample == 0 || resting {
+        let every = if t - last_touch < 0.05 { per_contact_sample } else { per_sample };
+        if n % every == 0 || resting {
             times.push(n as f64 * dt);
             let (tr, ro) = to_local(&state);
             translations.push(tr);
@@ -253,7 +260,7 @@ fn fall_one(
         }
         if resting {
             rest_s = Some(t);
-            on_ground = touching.ground || state.position.y < shell.bounding_radius;
+            on_ground = true;
             break;
         }
     }
@@ -264,7 +271,14 @@ fn fall_one(
     }
 
     same_hemisphere(&mut rotations);
-    let keys = reduce(&times, &translations, &rotations, settings.tolerance);
+    // Interpolated poses must keep every vertex above the ground too (−0.05 mm for rounding).
+    let above_ground = |translation: DVec3, rotation: DQuat| {
+        let (world_rotation, world_origin) = (flower.rotation * rotation, flower.apply(translation));
+        let com = shell.centre_of_mass;
+        shell.vertices.iter().all(|v| (world_origin + world_rotation * (*v + com)).y >= -5e-5)
+    };
+    let keys = reduce(&times, &translations, &rotations, settings.tolerance, above_ground);
+    lift_clear_of_ground(&times, &mut translations, &rotations, &keys, flower, shell);
     let air_time = landed_at.unwrap_or(*times.last().unwrap_or(&0.0)).max(1e-9);
     let air_samples = times.iter().take_while(|&&t| t <= air_time).count();
     PetalFall {
@@ -281,6 +295,31 @@ fn fall_one(
     }
 }
 
+/// Raises kept keys where the interpolation between two of them still dips below the ground
+/// (checked at eighths of each span): by the dip, in world +Y, so the whole span clears it.
+/// Raising only lifts neighbouring spans, so one pass suffices.
+fn lift_clear_of_ground(times: &[f64], translations: &mut [DVec3], rotations: &[DQuat], keys: &[usize], flower: &Placement, shell: &RigidShell) {
+    let up_local = flower.rotation.inverse() * DVec3::Y;
+    let com = shell.centre_of_mass;
+    for w in keys.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let mut dip = 0.0f64;
+        for k in 1..8 {
+            let s = k as f64 / 8.0;
+            let (t, r) = (translations[a].lerp(translations[b], s), rotations[a].slerp(rotations[b], s));
+            let (world_rotation, world_origin) = (flower.rotation * r, flower.apply(t));
+            for v in &shell.vertices {
+                dip = dip.max(-(world_origin + world_rotation * (*v + com)).y);
+            }
+        }
+        if dip > 0.0 {
+            translations[a] += up_local * dip;
+            translations[b] += up_local * dip;
+        }
+    }
+    let _ = times;
+}
+
 /// Frequency of a signal's oscillation about its mean, from its mean crossings, Hz.
 pub fn oscillation_hz(signal: &[f64], dt: f64) -> f64 {
     if signal.len() < 3 {
@@ -291,10 +330,15 @@ pub fn oscillation_hz(signal: &[f64], dt: f64) -> f64 {
     crossings as f64 / 2.0 / (dt * (signal.len() - 1) as f64)
 }
 
+/// Stillness at the end of every fall clip, s: the last petal has settled and nothing moves.
+pub const END_HOLD_S: f64 = 0.5;
+
 /// The clip of one wind: per petal, its bloom weights held, and translation and rotation keys
-/// (the attached pose until release, then the reduced simulation). `offset_s` shifts every key
-/// (for `lifecycle`); `with_weights` adds the held full-bloom weights.
+/// (the attached pose until release, then the reduced simulation, then held to the clip's end,
+/// [`END_HOLD_S`] after the last petal settled). `offset_s` shifts every key (for
+/// `lifecycle`); `with_weights` adds the held full-bloom weights.
 pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) -> Clip {
+    let end = (offset_s + result.duration() + END_HOLD_S) as f32;
     let mut tracks = Vec::new();
     for petal in &result.petals {
         let mut times = Vec::new();
@@ -313,6 +357,11 @@ pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) 
             times.push(t);
             translations.push(petal.translations[k].as_vec3());
             rotations.push(petal.rotations[k].as_quat().normalize());
+        }
+        if times.last().is_some_and(|&last| last < end) {
+            times.push(end);
+            translations.push(*translations.last().expect("a key"));
+            rotations.push(*rotations.last().expect("a key"));
         }
         if with_weights {
             tracks.push(Track {

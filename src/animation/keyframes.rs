@@ -35,18 +35,31 @@ pub fn same_hemisphere(rotations: &mut [DQuat]) {
     }
 }
 
-/// Indices of the samples to keep (always the first and the last).
-pub fn reduce(times: &[f64], translations: &[DVec3], rotations: &[DQuat], tol: Tolerance) -> Vec<usize> {
+/// Indices of the samples to keep (always the first and the last). `allowed` is asked about
+/// interpolated poses at every dropped sample and half-way between samples (e.g. "no vertex
+/// below the ground"); a span whose interpolation it refuses is split.
+pub fn reduce(
+    times: &[f64],
+    translations: &[DVec3],
+    rotations: &[DQuat],
+    tol: Tolerance,
+    allowed: impl Fn(DVec3, DQuat) -> bool,
+) -> Vec<usize> {
     let n = times.len();
     if n <= 2 {
         return (0..n).collect();
     }
+    let pose = |a: usize, b: usize, t: f64| {
+        let s = (t - times[a]) / (times[b] - times[a]);
+        (translations[a].lerp(translations[b], s), rotations[a].slerp(rotations[b], s))
+    };
     let fits = |a: usize, b: usize| -> bool {
         (a + 1..b).all(|k| {
-            let s = (times[k] - times[a]) / (times[b] - times[a]);
-            let t = translations[a].lerp(translations[b], s);
-            let r = rotations[a].slerp(rotations[b], s);
-            (t - translations[k]).length() <= tol.translation_m && r.angle_between(rotations[k]) <= tol.rotation_rad
+            let (t, r) = pose(a, b, times[k]);
+            (t - translations[k]).length() <= tol.translation_m && r.angle_between(rotations[k]) <= tol.rotation_rad && allowed(t, r)
+        }) && (a..b).all(|k| {
+            let (t, r) = pose(a, b, 0.5 * (times[k] + times[k + 1]));
+            allowed(t, r)
         })
     };
     let mut keep = vec![0];
@@ -72,9 +85,9 @@ mod tests {
         let times: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
         let line: Vec<DVec3> = times.iter().map(|&t| DVec3::new(t, -2.0 * t, 0.0)).collect();
         let still = vec![DQuat::IDENTITY; 100];
-        assert_eq!(reduce(&times, &line, &still, Tolerance::default()), vec![0, 99]);
+        assert_eq!(reduce(&times, &line, &still, Tolerance::default(), |_, _| true), vec![0, 99]);
         let spin: Vec<DQuat> = times.iter().map(|&t| DQuat::from_rotation_y(6.0 * t)).collect();
-        let keys = reduce(&times, &line, &spin, Tolerance::default());
+        let keys = reduce(&times, &line, &spin, Tolerance::default(), |_, _| true);
         assert!(keys.len() > 2 && keys.len() < 40, "{}", keys.len());
     }
 
@@ -85,7 +98,7 @@ mod tests {
         let mut rot: Vec<DQuat> = times.iter().map(|&t| DQuat::from_rotation_x((5.0 * t).sin()) * DQuat::from_rotation_y(t)).collect();
         same_hemisphere(&mut rot);
         let tol = Tolerance::default();
-        let keys = reduce(&times, &path, &rot, tol);
+        let keys = reduce(&times, &path, &rot, tol, |_, _| true);
         for w in keys.windows(2) {
             for k in w[0]..=w[1] {
                 let s = (times[k] - times[w[0]]) / (times[w[1]] - times[w[0]]);

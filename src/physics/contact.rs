@@ -22,6 +22,10 @@ pub struct Capsule {
     pub radius: f64,
 }
 
+/// Friction of a petal on the smooth, waxy stem: low, so that petals slide off it to the
+/// ground rather than hang on it.
+pub const STEM_FRICTION: f64 = 0.1;
+
 /// Heights of what has landed, over a square grid centred on the origin.
 #[derive(Clone, Debug)]
 pub struct HeightField {
@@ -115,6 +119,7 @@ pub const SETTLE_DECAY: f64 = 0.97;
 struct Contact {
     point: DVec3,
     normal: DVec3,
+    friction: f64,
 }
 
 /// Pushes the petal out of every obstacle and applies contact impulses; says what it touches.
@@ -126,26 +131,10 @@ pub fn resolve_contacts(
     friction: f64,
     dt: f64,
 ) -> Touching {
+    // `friction` is the ground's; the stem's is STEM_FRICTION.
     let mut contacts = Vec::new();
     let mut touching = Touching::default();
     let reach = shell.bounding_radius;
-    // Ground: the deepest vertex sets the lift, so no vertex stays below the surface.
-    if obstacles.has_ground && state.position.y - reach <= obstacles.ground.max_height {
-        let mut deepest = 0.0f64;
-        for v in &shell.vertices {
-            let p = state.position + state.orientation * *v;
-            let depth = obstacles.ground.height(p.x, p.z) - p.y;
-            if depth > 0.0 {
-                deepest = deepest.max(depth);
-                contacts.push(Contact { point: p, normal: DVec3::Y });
-            }
-        }
-        state.position.y += deepest;
-        for c in &mut contacts {
-            c.point.y += deepest;
-        }
-        touching.ground = !contacts.is_empty();
-    }
     for capsule in &obstacles.capsules {
         if (state.position - closest_on_segment(capsule.a, capsule.b, state.position)).length() > capsule.radius + reach {
             continue;
@@ -163,12 +152,30 @@ pub fn resolve_contacts(
                 if depth > push.dot(normal) {
                     push += normal * (depth - push.dot(normal));
                 }
-                found.push(Contact { point: p, normal });
+                found.push(Contact { point: p, normal, friction: STEM_FRICTION });
             }
         }
         state.position += push;
         touching.other |= !found.is_empty();
-        contacts.extend(found.into_iter().map(|c| Contact { point: c.point + push, normal: c.normal }));
+        contacts.extend(found.into_iter().map(|c| Contact { point: c.point + push, ..c }));
+    }
+    // Ground last: the deepest vertex sets the lift, so no vertex stays below the surface
+    // whatever the stem's push did.
+    if obstacles.has_ground && state.position.y - reach <= obstacles.ground.max_height {
+        let mut deepest = 0.0f64;
+        for v in &shell.vertices {
+            let p = state.position + state.orientation * *v;
+            let depth = obstacles.ground.height(p.x, p.z) - p.y;
+            if depth > 0.0 {
+                deepest = deepest.max(depth);
+                contacts.push(Contact { point: p, normal: DVec3::Y, friction });
+            }
+        }
+        state.position.y += deepest;
+        for c in &mut contacts {
+            c.point.y += deepest;
+        }
+        touching.ground = !contacts.is_empty();
     }
     if contacts.is_empty() {
         return touching;
@@ -195,7 +202,7 @@ pub fn resolve_contacts(
             if speed > 1e-12 {
                 let t = vt / speed;
                 let k_t = inv_m + t.dot((inv_i * r.cross(t)).cross(r));
-                let jt = (speed / k_t).min(friction * jn);
+                let jt = (speed / k_t).min(c.friction * jn);
                 apply(state, inv_m, &inv_i, r, -t * jt);
             }
         }

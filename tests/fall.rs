@@ -1,0 +1,143 @@
+//! The fall clips read back from the written files with the clip sampler.
+
+mod common;
+use common::*;
+use florigen::animation::fall::{self, FallSettings};
+use florigen::geometry::bezier::Resolution;
+use florigen::gltf_reader::{self, Path_, Pose};
+use florigen::physics::Beaufort;
+use glam::{DQuat, Vec3};
+
+const FALL_CLIPS: [&str; 4] = ["fall_calm", "fall_breeze", "fall_strong", "lifecycle"];
+
+#[test]
+fn no_vertex_goes_below_the_ground_at_any_sampled_time() {
+    for name in SPECIES {
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        for clip_name in FALL_CLIPS {
+            let clip = asset.clip(clip_name).unwrap_or_else(|| panic!("{name}: no {clip_name}"));
+            let steps = (clip.duration() / 0.02).ceil() as usize;
+            for k in 0..=steps {
+                let t = k as f32 * 0.02;
+                let pose = Pose::at(&asset, Some(clip), t);
+                let world = pose.world(&asset);
+                for i in 0..asset.nodes.len() {
+                    for (positions, _) in pose.vertices(&asset, &world, i) {
+                        let low = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+                        assert!(low >= -1e-4, "{name} {clip_name}: {} at y = {low} m, t = {t}", asset.nodes[i].name);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn petals_are_at_rest_by_the_end_of_each_fall() {
+    for name in SPECIES {
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        for clip_name in FALL_CLIPS {
+            let clip = asset.clip(clip_name).unwrap();
+            let end = clip.duration();
+            let (a, b) = (Pose::at(&asset, Some(clip), end - 0.2), Pose::at(&asset, Some(clip), end));
+            let (wa, wb) = (a.world(&asset), b.world(&asset));
+            for i in (0..asset.nodes.len()).filter(|&i| asset.nodes[i].name.starts_with("petal.")) {
+                let (pa, pb) = (&a.vertices(&asset, &wa, i)[0].0, &b.vertices(&asset, &wb, i)[0].0);
+                let speed = pa.iter().zip(pb).map(|(p, q)| (*q - *p).length()).fold(0.0, f32::max) / 0.2;
+                assert!(speed < 1e-3, "{name} {clip_name}: {} moves at {speed} m/s at the end", asset.nodes[i].name);
+                let y = pb.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+                assert!(y < 0.5, "{name} {clip_name}: {} came down", asset.nodes[i].name);
+            }
+        }
+    }
+}
+
+#[test]
+fn rotation_keys_are_unit_quaternions_in_one_hemisphere() {
+    for name in SPECIES {
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        for clip in &asset.clips {
+            for ch in clip.channels.iter().filter(|c| c.path == Path_::Rotation) {
+                let keys: Vec<DQuat> = ch.values.chunks(4).map(|q| DQuat::from_xyzw(q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64)).collect();
+                for (k, q) in keys.iter().enumerate() {
+                    assert!((q.length() - 1.0).abs() < 1e-5, "{name} {}: key {k} has length {}", clip.name, q.length());
+                    if k > 0 {
+                        assert!(q.dot(keys[k - 1]) >= 0.0, "{name} {}: key {k} flips hemisphere", clip.name);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn baked_motion_stays_within_the_stated_error_of_the_simulation() {
+    let settings = FallSettings::default();
+    // The stated error: 1 mm and 1° (the reduction keeps 0.1 mm of it for ground clearance).
+    let tol = florigen::animation::keyframes::Tolerance::default();
+    for name in ["tulip", "lotus"] {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let plant = florigen::geometry::plant::grow(&table, Resolution::default());
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        for wind in Beaufort::ALL {
+            let result = fall::simulate(&table, &plant, wind, &settings);
+            let clip = asset.clip(&fall::clip_name(wind)).unwrap();
+            for petal in &result.petals {
+                let node = asset.node(&petal.node).unwrap();
+                for (k, &t) in petal.times.iter().enumerate() {
+                    let pose = Pose::at(&asset, Some(clip), (petal.release_s + t) as f32);
+                    let moved = (pose.translation[node].as_dvec3() - petal.translations[k]).length();
+                    let turned = pose.rotation[node].as_dquat().angle_between(petal.rotations[k]);
+                    // f32 storage adds ~1e-6 m and ~1e-4 rad (acos near 1) to the bound.
+                    assert!(moved <= tol.translation_m + 1e-5, "{name} {wind:?} {} at {t}: {moved} m", petal.node);
+                    assert!(turned <= tol.rotation_rad + 1e-3, "{name} {wind:?} {} at {t}: {turned} rad", petal.node);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn outer_whorl_falls_first() {
+    for name in SPECIES {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let releases = fall::release_times(&table);
+        for w in 1..releases.len() {
+            let outer_first = releases[w - 1].iter().copied().fold(f64::INFINITY, f64::min);
+            let inner_first = releases[w].iter().copied().fold(f64::INFINITY, f64::min);
+            assert!(outer_first < inner_first, "{name}: whorl {} before {w}", w - 1);
+        }
+    }
+}
+
+#[test]
+fn another_seed_gives_another_fall_and_the_same_seed_the_same() {
+    let table = florigen::species::load(&table_path("tulip")).unwrap();
+    let plant = florigen::geometry::plant::grow(&table, Resolution::default());
+    let settings = FallSettings::default();
+    let a = fall::simulate(&table, &plant, Beaufort::Breeze, &settings);
+    let again = fall::simulate(&table, &plant, Beaufort::Breeze, &settings);
+    assert_eq!(a.petals.iter().map(|p| p.translations.clone()).collect::<Vec<_>>(), again.petals.iter().map(|p| p.translations.clone()).collect::<Vec<_>>());
+    let mut other = table.clone();
+    other.seed += 1;
+    let b = fall::simulate(&other, &plant, Beaufort::Breeze, &settings);
+    let end = |r: &fall::FallResult| r.petals.iter().map(|p| *p.translations.last().unwrap()).collect::<Vec<_>>();
+    let differ = end(&a).iter().zip(end(&b)).any(|(p, q)| (*p - q).length() > 1e-3);
+    assert!(differ, "a new seed changes where petals land");
+}
+
+#[test]
+fn fall_clips_hold_the_full_bloom_shape_and_lifecycle_starts_with_the_bloom() {
+    let asset = gltf_reader::load(&glb("lily")).unwrap();
+    let fall = asset.clip("fall_breeze").unwrap();
+    let petal = asset.node("petal.0.0").unwrap();
+    assert_eq!(Pose::at(&asset, Some(fall), 0.0).weights[petal], vec![0.0, 1.0]);
+    let life = asset.clip("lifecycle").unwrap();
+    let bloom = asset.clip("bloom").unwrap();
+    assert_eq!(Pose::at(&asset, Some(life), 0.0).weights[petal], vec![0.0, 0.0], "lifecycle opens from the bud");
+    assert!(life.duration() > bloom.duration() + 1.0);
+    let at_end = Pose::at(&asset, Some(life), life.duration());
+    let start = Pose::at(&asset, Some(life), 0.0);
+    assert!((at_end.translation[petal] - start.translation[petal]).length() > 0.1, "and ends with the petals down");
+    let _ = Vec3::ZERO;
+}
