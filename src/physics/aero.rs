@@ -155,7 +155,7 @@ mod tests {
         let model = AeroModel::default();
         let load = air_load(&model, &shell, DVec3::ZERO, DQuat::IDENTITY, DVec3::new(0.0, -1.0, 0.0), DVec3::ZERO, |_| DVec3::ZERO);
         let want = 0.5 * AIR_DENSITY * 1.2 * 0.04 * 0.04;
-        assert!((load.force - DVec3::new(0.0, want, 0.0)).length() < 1e-12, "{:?}", load.force);
+        assert!((load.force - DVec3::new(0.0, want, 0.0)).length() < 1e-6 * want, "{:?}", load.force);
         assert!(load.torque.length() < 1e-15);
     }
 

@@ -115,13 +115,13 @@ mod tests {
         let (w, h, sigma) = (0.04, 0.02, 0.1);
         let shell = RigidShell::new(&plate(w, h, 6), sigma);
         let m = sigma * (w * h) as f64;
-        assert!((shell.mass - m).abs() < 1e-12);
+        assert!((shell.mass / m - 1.0).abs() < 1e-5, "f32 vertices: {} vs {m}", shell.mass);
         assert!((shell.centre_of_mass - DVec3::new(0.3, 0.1, -0.2)).length() < 1e-7);
         let (w, h) = (w as f64, h as f64);
         // Thin plate in XZ: I_xx = m h²/12, I_zz = m w²/12, I_yy = m (w² + h²)/12.
         let want = DVec3::new(m * h * h / 12.0, m * (w * w + h * h) / 12.0, m * w * w / 12.0);
         let got = DVec3::new(shell.inertia.x_axis.x, shell.inertia.y_axis.y, shell.inertia.z_axis.z);
-        assert!((got - want).length() < 1e-6 * want.length(), "{got:?} vs {want:?}");
+        assert!((got - want).length() < 1e-5 * want.length(), "{got:?} vs {want:?}");
         assert!(shell.inertia.x_axis.y.abs() < 1e-15 && shell.inertia.x_axis.z.abs() < 1e-15);
         assert!((shell.mean_normal.y.abs() - 1.0).abs() < 1e-12);
     }

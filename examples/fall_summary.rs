@@ -1,5 +1,5 @@
 //! Prints where and when each petal of a species comes to rest in one wind:
-//! `cargo run --release --example debug_fall -- lotus calm`.
+//! `cargo run --release --example fall_summary -- lotus calm`.
 use florigen::animation::fall::{self, FallSettings};
 use florigen::physics::Beaufort;
 fn main() {
