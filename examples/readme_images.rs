@@ -26,5 +26,29 @@ fn main() {
         let asset = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
         contact_sheet(&asset, asset.clip(clip), 6, 6, None, &strip).save(format!("docs/{clip}-{name}.png")).unwrap();
     }
-    println!("wrote docs/*.png");
+    // Season strips of the synthesised leaf textures, and each species' exemplar.
+    std::fs::create_dir_all("textures").unwrap();
+    for name in SPECIES {
+        let table = florigen::species::load(Path::new(&format!("species/{name}.json"))).unwrap();
+        let structure = florigen::leaves::structure(table.seed);
+        let tile = 192u32;
+        let mut strip = RgbImage::new(tile * 4, tile);
+        for (k, stage) in florigen::leaves::STAGES.iter().enumerate() {
+            let img = florigen::leaves::stage_texture(&structure, *stage, &table.leaves);
+            let small = image::imageops::resize(&img, tile, tile, image::imageops::FilterType::Triangle);
+            image::imageops::replace(&mut strip, &small, (k as u32 * tile) as i64, 0);
+        }
+        strip.save(format!("docs/leaf-seasons-{name}.png")).unwrap();
+        let e = florigen::leaves::venation::grow(table.seed);
+        let exemplar = image::GrayImage::from_fn(e.size as u32, e.size as u32, |x, y| {
+            let i = y as usize * e.size + x as usize;
+            image::Luma([(255.0 * (0.55 + 0.35 * e.mottle[i] - 0.45 * e.veins[i]).clamp(0.0, 1.0)) as u8])
+        });
+        exemplar.save(format!("textures/{name}-leaf-exemplar.png")).unwrap();
+    }
+    let asset = gltf_reader::load(Path::new("out/lotus.glb")).unwrap();
+    contact_sheet(&asset, asset.clip("seasons"), 6, 6, None, &strip).save("docs/seasons-lotus.png").unwrap();
+    let asset = gltf_reader::load(Path::new("out/tulip.glb")).unwrap();
+    contact_sheet(&asset, asset.clip("seasons"), 6, 6, None, &strip).save("docs/seasons-tulip.png").unwrap();
+    println!("wrote docs/*.png and textures/*-leaf-exemplar.png");
 }

@@ -4,6 +4,7 @@
 //! file, then rename) so a failed build never leaves a half-written or clobbered `.glb`.
 
 use crate::animation::fall::{self, FallReport, FallSettings};
+use crate::animation::seasons::{self, SeasonTimes};
 use crate::animation::{bloom, Clip};
 use crate::physics::Beaufort;
 use crate::geometry::bezier::Resolution;
@@ -123,16 +124,31 @@ pub fn plant_scene(name: &str, table: &SpeciesTable, config: &BuildConfig) -> (S
     let falls: Vec<_> = Beaufort::ALL.iter().map(|&wind| fall::simulate(table, &geometry, wind, &settings)).collect();
     let mut clips = vec![bloom.clone()];
     clips.extend(falls.iter().map(|f| fall::clip(f, &fall::clip_name(f.wind), 0.0, true)));
-    clips.push(lifecycle(&bloom, falls.iter().find(|f| f.wind == config.lifecycle_wind).expect("all winds simulated")));
+    clips.push(seasons::clip(table));
+    let chosen = falls.iter().find(|f| f.wind == config.lifecycle_wind).expect("all winds simulated");
+    clips.push(lifecycle(table, &bloom, chosen));
     let reports = falls.iter().map(fall::report).collect();
     (scene::compose(name, table, &geometry, clips), reports)
 }
 
-/// Bloom, a pause, then the fall in the chosen wind (the bloom's weights already end open).
-fn lifecycle(bloom: &Clip, fall_result: &fall::FallResult) -> Clip {
+/// Bloom, a pause, the fall in the chosen wind (the bloom's weights already end open), then the
+/// leaves age: they unfold while the flower opens, stay mature and summer-green while the petals
+/// fall, then turn and wither over the table's ageing time.
+fn lifecycle(table: &SpeciesTable, bloom: &Clip, fall_result: &fall::FallResult) -> Clip {
     let offset = bloom.duration() + LIFECYCLE_PAUSE_S;
     let falling = fall::clip(fall_result, "lifecycle", offset as f64, false);
-    Clip { name: "lifecycle".into(), tracks: [bloom.tracks.clone(), falling.tracks].concat() }
+    let (opened, fallen) = (bloom.duration() as f64, falling.duration() as f64);
+    let s = &table.leaves.seasons;
+    let ageing = s.senescent_s - s.mature_s;
+    let times = SeasonTimes {
+        unfold: 0.0,
+        mature: opened,
+        ageing_start: fallen,
+        senescent: fallen + ageing,
+        stage_starts: [0.0, opened, fallen + 0.35 * ageing, fallen + 0.75 * ageing],
+    };
+    let leaves = seasons::tracks(table.leaves.items.len(), &times, 0.0);
+    Clip { name: "lifecycle".into(), tracks: [bloom.tracks.clone(), falling.tracks, leaves].concat() }
 }
 
 /// Loads, builds and writes one species.

@@ -4,7 +4,7 @@
 //!
 //! The pipeline, one module a stage, data flowing one way:
 //! [`species`] (table) → [`geometry`] (Bezier petals and leaves, stem) → [`animation`]
-//! (bloom, fall with [`physics`]) → [`scene`] (nodes, meshes, clips, with [`texture`]s) → [`gltf_writer`] (the only
+//! (bloom, fall with [`physics`], seasons with [`leaves`]' textures) → [`scene`] (nodes, meshes, clips, with [`texture`]s) → [`gltf_writer`] (the only
 //! module that knows glTF). [`build`] drives it; the `florigen` binary is a thin CLI over it.
 //! Reading back: [`gltf_reader`] loads a written file and samples its clips per the spec;
 //! [`preview`] renders it on the CPU.
@@ -15,6 +15,7 @@ pub mod geometry;
 pub mod gltf_reader;
 pub mod gltf_writer;
 pub mod inspect;
+pub mod leaves;
 pub mod physics;
 pub mod preview;
 pub mod scene;

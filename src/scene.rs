@@ -132,9 +132,7 @@ pub fn compose(name: &str, table: &SpeciesTable, plant: &PlantGeometry, clips: V
     });
     stem.mesh = Some(stem_mesh);
 
-    let leaf_texture = scene.add_texture("leaf", texture::leaf(&table.leaves.color, seed));
-    let leaf_material = scene.add_material("leaf", Some(leaf_texture), [1.0; 4], 0.55);
-    let leaf_nodes = scene.add_organ_set("leaf", &plant.leaves, &LEAF_KEYS, leaf_material, |_| None);
+    let leaf_nodes = scene.add_leaves(table, &plant.leaves);
 
     let [r, g, b] = table.flower.receptacle_color.linear();
     let receptacle_material = scene.add_material("receptacle", None, [r, g, b, 1.0], 0.6);
@@ -176,6 +174,50 @@ pub fn compose(name: &str, table: &SpeciesTable, plant: &PlantGeometry, clips: V
 }
 
 impl Scene {
+    /// Leaves: per leaf a node `leaf.<i>` at its place on the stem holding one child per season
+    /// stage, `leaf.<i>.<stage>`, with that stage's mesh (same morphing geometry, the stage's
+    /// synthesised texture); only the spring child is shown (scale 1) in the default pose.
+    fn add_leaves(&mut self, table: &SpeciesTable, set: &OrganSet) -> Vec<usize> {
+        let structure = crate::leaves::structure(table.seed);
+        let base = &set.surfaces[0];
+        let targets: Vec<MorphTarget> =
+            set.surfaces[1..].iter().zip(&LEAF_KEYS[1..]).map(|(key, name)| MorphTarget::between(name, base, key)).collect();
+        let meshes: Vec<usize> = crate::leaves::STAGES
+            .iter()
+            .map(|stage| {
+                let name = format!("leaf.{}", stage.name);
+                let image = crate::leaves::stage_texture(&structure, *stage, &table.leaves);
+                let tex = self.add_texture(&name, image);
+                let material = self.add_material(&name, Some(tex), [1.0; 4], 0.55);
+                self.add_mesh(&name, base.clone(), targets.clone(), material)
+            })
+            .collect();
+        set.placements
+            .iter()
+            .enumerate()
+            .map(|(i, placement)| {
+                let mut leaf = node(placement);
+                leaf.children = meshes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &mesh)| {
+                        let mut variant = node(&Placement {
+                            name: crate::animation::seasons::variant_name(i, k),
+                            translation: glam::DVec3::ZERO,
+                            rotation: glam::DQuat::IDENTITY,
+                            scale: if k == 0 { 1.0 } else { 0.0 },
+                        });
+                        variant.mesh = Some(mesh);
+                        variant.weights = vec![0.0; targets.len()];
+                        variant.extras = Some(serde_json::json!({ "season": crate::leaves::STAGES[k].name }));
+                        self.push_node(variant)
+                    })
+                    .collect();
+                self.push_node(leaf)
+            })
+            .collect()
+    }
+
     fn push_node(&mut self, node: Node) -> usize {
         self.nodes.push(node);
         self.nodes.len() - 1

@@ -1,11 +1,13 @@
 //! Animation: clips as plain keyframe tracks that name their target node. `bloom` opens the
 //! flower by morph weights (paper §3.1); `fall` bakes the petals' simulated fall into node
-//! translation and rotation (paper §3.2), reduced by `keyframes`. Tracks hold only the keys
+//! translation and rotation (paper §3.2), reduced by `keyframes`; `seasons` ages the leaves
+//! (paper §4). Tracks hold only the keys
 //! their interpolation needs.
 
 pub mod bloom;
 pub mod fall;
 pub mod keyframes;
+pub mod seasons;
 
 use glam::{Quat, Vec3};
 

@@ -16,7 +16,7 @@
 //! axis while upright and the sky while horizontal.
 
 use super::bezier::ControlGrid;
-use crate::species::LaminaShape;
+use crate::species::{LaminaShape, Senescence};
 use glam::DVec3;
 
 /// Half-widths (a, b) of the edge control points of rows 1 and 2, for a blade of `length`,
@@ -40,14 +40,65 @@ pub fn outline_area(shape: &LaminaShape) -> f64 {
 
 /// The blade's control points in the organ's local frame (see the module note).
 pub fn control_points(shape: &LaminaShape) -> ControlGrid {
-    let flat = flat_control_points(shape);
+    bend_grid(&flat_control_points(shape), shape.length_m, shape.tilt_deg, shape.curl_deg)
+}
+
+fn bend_grid(flat: &ControlGrid, length: f64, tilt_deg: f64, curl_deg: f64) -> ControlGrid {
     let mut grid = [[DVec3::ZERO; 4]; 4];
     for i in 0..4 {
         for j in 0..4 {
-            grid[i][j] = bend(shape, flat[i][j]);
+            grid[i][j] = bend(length, tilt_deg, curl_deg, flat[i][j]);
         }
     }
     grid
+}
+
+/// Curl factors K_ij = a·K_i + b·K_j of the flat control points (paper eq. 14): K_i is a
+/// point's distance from the blade's centre O along the blade over the half-length, K_j across
+/// over the widest half-width, each raised to the profile exponent. Points of the merged base
+/// and tip rows lie on the midrib, so their K_j is 0 and the rows stay merged.
+pub fn curl_factors(shape: &LaminaShape, senescence: &Senescence) -> [[f64; 4]; 4] {
+    let flat = flat_control_points(shape);
+    let half_length = 0.5 * shape.length_m;
+    let half_width = flat.iter().flatten().map(|p| p.x.abs()).fold(0.0, f64::max).max(1e-12);
+    let e = senescence.profile_exponent;
+    let mut k = [[0.0; 4]; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            let along = ((flat[i][j].y - half_length).abs() / half_length).powf(e);
+            let across = (flat[i][j].x.abs() / half_width).min(1.0).powf(e);
+            k[i][j] = senescence.a * along + senescence.b * across;
+        }
+    }
+    k
+}
+
+/// The senescent blade H3 from the mature H2: each control point shrinks towards the centre
+/// by `shrink`·K_ij and rolls about the midrib towards the adaxial side by `curl_deg`·K_ij, so
+/// margins curl more than the centre and across more than along; the whole blade droops by
+/// `droop_deg` and its midrib curls a further a·`curl_deg`.
+pub fn senescent_control_points(mature: &LaminaShape, senescence: &Senescence) -> ControlGrid {
+    let flat = flat_control_points(mature);
+    let k = curl_factors(mature, senescence);
+    let half_length = 0.5 * mature.length_m;
+    let mut dry = flat;
+    for i in 0..4 {
+        for j in 0..4 {
+            let p = flat[i][j];
+            let keep = 1.0 - senescence.shrink * k[i][j];
+            let (x, y) = (p.x * keep, half_length + (p.y - half_length) * keep);
+            let (sin_r, cos_r) = (senescence.curl_deg * k[i][j]).to_radians().sin_cos();
+            let side = if p.x < 0.0 { -1.0 } else { 1.0 };
+            dry[i][j] = DVec3::new(x * cos_r - side * p.z * sin_r, y, side * x * sin_r + p.z * cos_r);
+        }
+    }
+    // The midrib shortened with the shrink of its ends: the base moves back onto the stem and
+    // the blade bends over its new length.
+    let (base, length) = (dry[0][0].y, dry[3][0].y - dry[0][0].y);
+    for p in dry.iter_mut().flatten() {
+        p.y -= base;
+    }
+    bend_grid(&dry, length, mature.tilt_deg + senescence.droop_deg, mature.curl_deg + senescence.a * senescence.curl_deg)
 }
 
 /// Control points of the unbent blade: x across, y along the midrib, z depth (+ towards the
@@ -78,10 +129,10 @@ pub fn flat_control_points(shape: &LaminaShape) -> ControlGrid {
 }
 
 /// Maps a flat point (x across, y along, z depth) onto the bent blade.
-fn bend(shape: &LaminaShape, p: DVec3) -> DVec3 {
+fn bend(length: f64, tilt_deg: f64, curl_deg: f64, p: DVec3) -> DVec3 {
     let (s, across, depth) = (p.y, p.x, p.z);
-    let theta0 = shape.tilt_deg.to_radians();
-    let kappa = shape.curl_deg.to_radians() / shape.length_m;
+    let theta0 = tilt_deg.to_radians();
+    let kappa = curl_deg.to_radians() / length;
     let theta = theta0 + kappa * s;
     // Midline point after arc length s, in the XY plane.
     let (mx, my) = if kappa.abs() < 1e-9 {
@@ -180,6 +231,32 @@ mod tests {
         let mid = bezier::eval(&flat, 0.5, 0.5);
         let edge = bezier::eval(&flat, 0.5, 0.0);
         assert!(((edge.z - mid.z) - 0.006).abs() < 1e-12, "{}", edge.z - mid.z);
+    }
+
+    #[test]
+    fn curl_factor_is_larger_at_the_margins_and_across_than_along() {
+        let mut s = shape(0.45);
+        s.cup_m = 0.002;
+        let sen = Senescence::default();
+        let k = curl_factors(&s, &sen);
+        // The margin points of the widest rows against the midrib points of the same rows.
+        assert!(k[1][0] > k[1][1] && k[2][3] > k[2][2], "{k:?}");
+        // Across beats along: the widest margin against the tip, both at distance 1.
+        assert!(k[2][0] > k[3][0], "{k:?}");
+        assert!((k[2][0] - k[2][3]).abs() < 1e-12, "symmetric");
+    }
+
+    #[test]
+    fn senescent_blade_keeps_its_merged_rows_and_rolls_its_margins_up() {
+        let mut s = shape(0.45);
+        s.tilt_deg = 60.0;
+        let dry = senescent_control_points(&s, &Senescence::default());
+        for j in 1..4 {
+            assert!((dry[0][j] - dry[0][0]).length() < 1e-15 && (dry[3][j] - dry[3][0]).length() < 1e-15);
+        }
+        assert_eq!(dry[0][0], DVec3::ZERO, "the base stays on the stem");
+        let width = |g: &ControlGrid| (bezier::eval(g, 0.5, 1.0) - bezier::eval(g, 0.5, 0.0)).length();
+        assert!(width(&dry) < 0.7 * width(&control_points(&s)), "the margins roll in");
     }
 
     #[test]

@@ -63,7 +63,7 @@ pub struct PlantGeometry {
 /// Names of the key shapes of petals, in the order of `OrganSet::keys`.
 pub const PETAL_KEYS: [&str; 3] = ["bud", "opening", "bloom"];
 /// Names of the key shapes of leaves, in the order of `OrganSet::keys`.
-pub const LEAF_KEYS: [&str; 2] = ["young", "mature"];
+pub const LEAF_KEYS: [&str; 3] = ["young", "mature", "senescent"];
 
 /// Builds the plant's geometry from a validated table.
 pub fn grow(table: &SpeciesTable, res: Resolution) -> PlantGeometry {
@@ -121,13 +121,24 @@ pub fn grow(table: &SpeciesTable, res: Resolution) -> PlantGeometry {
         flower: flower_frame,
         receptacle: receptacle_surface(receptacle_radius, stem_top_radius),
         whorls,
-        leaves: organ_set(&[&leaves.young, &leaves.mature], res, leaf_placements),
+        leaves: leaf_set(leaves, res, leaf_placements),
         stem_axis,
     }
 }
 
 fn organ_set(shapes: &[&LaminaShape], res: Resolution, placements: Vec<Placement>) -> OrganSet {
     let keys: Vec<ControlGrid> = shapes.iter().map(|s| lamina::control_points(s)).collect();
+    let surfaces = keys.iter().map(|k| bezier::tessellate(k, res)).collect();
+    OrganSet { keys, surfaces, placements }
+}
+
+/// Leaves: young H1 and mature H2 from the table, senescent H3 derived from H2 by the curl.
+fn leaf_set(leaves: &crate::species::Leaves, res: Resolution, placements: Vec<Placement>) -> OrganSet {
+    let keys = vec![
+        lamina::control_points(&leaves.young),
+        lamina::control_points(&leaves.mature),
+        lamina::senescent_control_points(&leaves.mature, &leaves.senescence),
+    ];
     let surfaces = keys.iter().map(|k| bezier::tessellate(k, res)).collect();
     OrganSet { keys, surfaces, placements }
 }

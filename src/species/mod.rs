@@ -240,6 +240,60 @@ pub struct Leaves {
     pub mature: LaminaShape,
     /// The leaves, 0–64.
     pub items: Vec<LeafPlacement>,
+    /// How the mature blade dries and curls into the senescent one (paper §4, eq. 14).
+    #[serde(default)]
+    pub senescence: Senescence,
+    /// When the leaves unfold, mature and wither in the `seasons` clip.
+    #[serde(default)]
+    pub seasons: SeasonTiming,
+}
+
+/// The senescent shape H3, derived from the mature H2 by the curl factor
+/// K_ij = a·K_i + b·K_j (K_i, K_j: a control point's distance from the blade's centre O along
+/// and across the blade, over the half-length and half-width, raised to `profile_exponent`).
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Senescence {
+    /// Weight a of the along-the-blade factor K_i (> 0; default 0.3).
+    pub a: f64,
+    /// Weight b of the across-the-blade factor K_j (> a: margins roll more across than the
+    /// tip curls along; default 0.7).
+    pub b: f64,
+    /// Exponent of the K profiles (1 = proportional to the distance, as in the paper).
+    pub profile_exponent: f64,
+    /// Roll of a control point with K = 1 about the midrib, degrees (default 110).
+    pub curl_deg: f64,
+    /// Shrinkage towards O of a control point with K = 1, fraction (default 0.15).
+    pub shrink: f64,
+    /// Extra droop of the whole blade at its base, degrees (default 25).
+    pub droop_deg: f64,
+}
+
+impl Default for Senescence {
+    fn default() -> Self {
+        Senescence { a: 0.3, b: 0.7, profile_exponent: 1.0, curl_deg: 110.0, shrink: 0.15, droop_deg: 25.0 }
+    }
+}
+
+/// Times of the leaf shapes (paper eqs. 12–13 with the erratum: phase 2 runs from t1 to t2) and
+/// the autumn colour, seconds from the start of the `seasons` clip.
+#[derive(Clone, Debug, Deserialize, Serialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SeasonTiming {
+    /// t0: the young leaf starts to unfold, s (default 0.5).
+    pub unfold_s: f64,
+    /// t1: mature and flat, s (default 3).
+    pub mature_s: f64,
+    /// t2: senescent, s (default 8).
+    pub senescent_s: f64,
+    /// How red the autumn leaf turns (anthocyanins), 0 = yellow to 1 = red (default 0).
+    pub autumn_red: f64,
+}
+
+impl Default for SeasonTiming {
+    fn default() -> Self {
+        SeasonTiming { unfold_s: 0.5, mature_s: 3.0, senescent_s: 8.0, autumn_red: 0.0 }
+    }
 }
 
 /// Leaf colours through the seasons, "#rrggbb".

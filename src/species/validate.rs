@@ -164,6 +164,26 @@ pub fn validate(table: &SpeciesTable) -> Vec<TableProblem> {
         c.range(&format!("{p}.azimuth_deg"), leaf.azimuth_deg, -360.0, false, 360.0);
         c.positive(&format!("{p}.scale"), leaf.scale, 4.0);
     }
+    let sen = &leaves.senescence;
+    c.positive("leaves.senescence.a", sen.a, 2.0);
+    c.positive("leaves.senescence.b", sen.b, 2.0);
+    if sen.b <= sen.a {
+        c.fail("leaves.senescence.b", format!("must be larger than a = {} (got {}): leaves curl more across than along", sen.a, sen.b));
+    }
+    c.range("leaves.senescence.profile_exponent", sen.profile_exponent, 0.25, false, 4.0);
+    c.range("leaves.senescence.curl_deg", sen.curl_deg, 0.0, false, 180.0);
+    c.range("leaves.senescence.shrink", sen.shrink, 0.0, false, 0.6);
+    c.range("leaves.senescence.droop_deg", sen.droop_deg, -90.0, false, 90.0);
+    let seasons = &leaves.seasons;
+    c.range("leaves.seasons.unfold_s", seasons.unfold_s, 0.0, false, 600.0);
+    if seasons.mature_s <= seasons.unfold_s {
+        c.fail("leaves.seasons.mature_s", format!("must be later than unfold_s {} (got {})", seasons.unfold_s, seasons.mature_s));
+    }
+    if seasons.senescent_s <= seasons.mature_s {
+        c.fail("leaves.seasons.senescent_s", format!("must be later than mature_s {} (got {})", seasons.mature_s, seasons.senescent_s));
+    }
+    c.range("leaves.seasons.senescent_s", seasons.senescent_s, 0.0, false, 600.0);
+    c.range("leaves.seasons.autumn_red", seasons.autumn_red, 0.0, false, 1.0);
     let fall = &table.fall;
     c.range("fall.release_start_s", fall.release_start_s, 0.0, false, 60.0);
     c.range("fall.whorl_interval_s", fall.whorl_interval_s, 0.0, false, 60.0);

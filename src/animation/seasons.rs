@@ -1,0 +1,105 @@
+//! The `seasons` clip (paper §4): every leaf unfolds from its young shape H1 (t0) to mature H2
+//! (t1), then dries and curls into H3 (t2) — exact morph targets as in `bloom`, with the
+//! erratum's second phase from t1 to t2 — while its colour steps through the season stages.
+//!
+//! Core glTF cannot animate a texture, and colour morphs and KHR_animation_pointer do not play
+//! everywhere, so each leaf node `leaf.<i>` holds one child per stage, `leaf.<i>.<stage>`, with
+//! the same morphing mesh and that stage's texture; STEP scale channels show exactly one at a
+//! time (scale 1) and hide the others (scale 0). Every client plays that.
+
+use super::{Clip, Interpolation, Track, TrackValues};
+use crate::leaves::STAGES;
+use crate::species::SpeciesTable;
+
+pub const CLIP: &str = "seasons";
+
+/// When the leaf shapes are reached and when each colour stage begins, s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeasonTimes {
+    /// t0, t1, t2: young → mature → senescent; the drying starts at `ageing_start` (t1 in the
+    /// paper; later in `lifecycle`, where the leaves stay mature while the petals fall).
+    pub unfold: f64,
+    pub mature: f64,
+    pub ageing_start: f64,
+    pub senescent: f64,
+    /// Start of each stage (spring, summer, autumn, senescent).
+    pub stage_starts: [f64; 4],
+}
+
+impl SeasonTimes {
+    /// Stages: spring until t1, summer for the first 35 % of the ageing, autumn until 75 %,
+    /// then senescent.
+    pub fn new(unfold: f64, mature: f64, senescent: f64) -> SeasonTimes {
+        let age = senescent - mature;
+        SeasonTimes { unfold, mature, ageing_start: mature, senescent, stage_starts: [0.0, mature, mature + 0.35 * age, mature + 0.75 * age] }
+    }
+
+    pub fn from_table(table: &SpeciesTable) -> SeasonTimes {
+        let s = &table.leaves.seasons;
+        SeasonTimes::new(s.unfold_s, s.mature_s, s.senescent_s)
+    }
+
+    /// Morph weights (mature, senescent) at time t.
+    pub fn weights(&self, t: f64) -> [f64; 2] {
+        if t <= self.unfold {
+            [0.0, 0.0]
+        } else if t < self.mature {
+            [(t - self.unfold) / (self.mature - self.unfold), 0.0]
+        } else if t < self.ageing_start {
+            [1.0, 0.0]
+        } else if t < self.senescent {
+            let s = (t - self.ageing_start) / (self.senescent - self.ageing_start);
+            [1.0 - s, s]
+        } else {
+            [0.0, 1.0]
+        }
+    }
+
+    /// The stage shown at time t.
+    pub fn stage_at(&self, t: f64) -> usize {
+        (0..4).rev().find(|&k| t >= self.stage_starts[k]).unwrap_or(0)
+    }
+}
+
+/// Node name of leaf i's stage variant.
+pub fn variant_name(leaf: usize, stage: usize) -> String {
+    format!("leaf.{leaf}.{}", STAGES[stage].name)
+}
+
+/// Tracks for `leaves` leaves, every key shifted by `offset` seconds.
+pub fn tracks(leaves: usize, times: &SeasonTimes, offset: f64) -> Vec<Track> {
+    let mut out = Vec::new();
+    let mut weight_times = vec![];
+    let mut weight_values = vec![];
+    for (k, t) in [0.0, times.unfold, times.mature, times.ageing_start, times.senescent].into_iter().enumerate() {
+        if (k == 0 && times.unfold <= 0.0) || (k == 3 && times.ageing_start <= times.mature) {
+            continue;
+        }
+        weight_times.push((offset + t) as f32);
+        weight_values.extend(times.weights(t).map(|w| w as f32));
+    }
+    for leaf in 0..leaves {
+        for stage in 0..STAGES.len() {
+            let target = variant_name(leaf, stage);
+            out.push(Track {
+                target: target.clone(),
+                times: weight_times.clone(),
+                values: TrackValues::Weights { per_key: 2, values: weight_values.clone() },
+                interpolation: Interpolation::Linear,
+            });
+            let (scale_times, scales): (Vec<f32>, Vec<glam::Vec3>) = times
+                .stage_starts
+                .iter()
+                .enumerate()
+                .map(|(k, &start)| ((offset + start) as f32, glam::Vec3::splat(if k == stage { 1.0 } else { 0.0 })))
+                .unzip();
+            out.push(Track { target, times: scale_times, values: TrackValues::Scale(scales), interpolation: Interpolation::Step });
+        }
+    }
+    out
+}
+
+/// The `seasons` clip of a table.
+pub fn clip(table: &SpeciesTable) -> Clip {
+    Clip { name: CLIP.into(), tracks: tracks(table.leaves.items.len(), &SeasonTimes::from_table(table), 0.0) }
+}

@@ -1,0 +1,135 @@
+//! Leaf textures through the seasons (paper §4, after Chi et al. 2009): a venation exemplar
+//! grown by space colonisation (`venation`), synthesised into a seamless lamina
+//! (`synthesis`), then coloured once per season stage from PROSPECT-D pigment colours
+//! (`pigment_table`), with senescence spreading from the margin and between the veins inwards.
+//! The structure is synthesised once, so veins and blotches stay put across the stages.
+
+pub mod pigment_table;
+pub mod synthesis;
+pub mod venation;
+
+use crate::species::Leaves;
+use image::{Rgb, RgbImage};
+
+/// Edge length of each stage texture, pixels.
+pub const TEXTURE_SIZE: usize = 512;
+/// Lattice cells across the synthesised lamina (even, for seamless tiling).
+pub const SYNTHESIS_CELLS: usize = 8;
+
+/// A season stage: its name (node and texture suffix) and where it sits on the pigment path
+/// (0 spring, 1 summer, 2 autumn, 3 senescent).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stage {
+    pub name: &'static str,
+    pub progress: f32,
+}
+
+/// The four stages, in order.
+pub const STAGES: [Stage; 4] = [
+    Stage { name: "spring", progress: 0.3 },
+    Stage { name: "summer", progress: 1.0 },
+    Stage { name: "autumn", progress: 2.0 },
+    Stage { name: "senescent", progress: 2.9 },
+];
+
+/// The season-independent structure of a leaf texture, each map `TEXTURE_SIZE`² in [0, 1].
+#[derive(Clone, Debug)]
+pub struct LeafStructure {
+    /// Synthesised fine venation (seamless, non-repeating).
+    pub fine_veins: Vec<f32>,
+    /// Synthesised tissue mottle.
+    pub mottle: Vec<f32>,
+    /// Midrib and secondary veins, drawn in the blade's texture space.
+    pub major_veins: Vec<f32>,
+    /// How early each texel ages: high at the margin and between veins.
+    pub susceptibility: Vec<f32>,
+}
+
+/// Grows the exemplar, synthesises the lamina and lays out the major veins.
+pub fn structure(seed: u64) -> LeafStructure {
+    let exemplar = venation::grow(seed);
+    let mut synthesised = synthesis::tile_and_blend(
+        &[&exemplar.veins, &exemplar.mottle],
+        exemplar.size,
+        TEXTURE_SIZE,
+        SYNTHESIS_CELLS,
+        seed,
+    );
+    let mottle = synthesised.pop().expect("two channels");
+    let fine_veins = synthesised.pop().expect("two channels");
+    let n = TEXTURE_SIZE;
+    let mut major_veins = vec![0.0; n * n];
+    let mut susceptibility = vec![0.0; n * n];
+    for y in 0..n {
+        for x in 0..n {
+            let i = y * n + x;
+            let s = (x as f32 + 0.5) / n as f32;
+            let along = 1.0 - (y as f32 + 0.5) / n as f32; // 0 at the base, 1 at the tip
+            let from_mid = (s - 0.5).abs();
+            let midrib = (-(from_mid / 0.012).powi(2)).exp();
+            let w = along - 0.8 * from_mid;
+            let count = 9.0;
+            let d = ((w * count).fract() - 0.5).abs() / count;
+            let secondary = (-(d / 0.005).powi(2)).exp() * smoothstep(0.02, 0.06, from_mid);
+            major_veins[i] = (midrib + 0.8 * secondary).min(1.0);
+            let margin = smoothstep(0.25, 1.0, 2.0 * from_mid).max(0.6 * along.powi(4));
+            let veins = major_veins[i].max(0.6 * fine_veins[i]);
+            // Blotches: smooth, larger than a synthesis patch, seeded with the leaf.
+            let blotch = venation::periodic_noise(s, along, seed ^ 0xb107, 5);
+            susceptibility[i] = (0.55 * margin + 0.3 * (1.0 - veins) + 0.5 * (blotch - 0.5)).clamp(0.0, 1.0);
+        }
+    }
+    LeafStructure { fine_veins, mottle, major_veins, susceptibility }
+}
+
+/// Linear RGB on the pigment path at progress p in [0, 3], between yellowing and reddening.
+pub fn pigment_colour(p: f32, autumn_red: f32) -> [f32; 3] {
+    let sample = |path: &[[f32; 3]; 31]| {
+        let x = (p.clamp(0.0, 3.0) * 10.0).min(29.999);
+        let k = x.floor() as usize;
+        let f = x - k as f32;
+        [0, 1, 2].map(|c| path[k][c] + (path[k + 1][c] - path[k][c]) * f)
+    };
+    let (y, r) = (sample(&pigment_table::YELLOW_PATH), sample(&pigment_table::RED_PATH));
+    [0, 1, 2].map(|c| y[c] + (r[c] - y[c]) * autumn_red)
+}
+
+/// The texture of one stage. Texels further along (the margin, between veins) age first: the
+/// local progress moves ahead of the stage's by up to ±0.5 while the leaf turns.
+pub fn stage_texture(structure: &LeafStructure, stage: Stage, leaves: &Leaves) -> RgbImage {
+    let n = TEXTURE_SIZE;
+    let red = leaves.seasons.autumn_red as f32;
+    // The species' own green tints the pigment colours while the leaf is green.
+    let summer = pigment_colour(1.0, red);
+    let table = leaves.color.lamina.linear();
+    let tint: [f32; 3] = [0, 1, 2].map(|c| (table[c] / summer[c].max(1e-4)).clamp(0.5, 2.0));
+    let vein = leaves.color.vein.linear();
+    let turning = smoothstep(1.0, 1.6, stage.progress);
+    RgbImage::from_fn(n as u32, n as u32, |x, y| {
+        let i = y as usize * n + x as usize;
+        let p = stage.progress + turning * (structure.susceptibility[i] - 0.5);
+        let green = 1.0 - smoothstep(1.0, 2.0, p);
+        let base = pigment_colour(p, red);
+        let mut c: [f32; 3] = [0, 1, 2].map(|k| base[k] * (1.0 + (tint[k] - 1.0) * green));
+        // Veins are paler than the lamina; major ones take the table's vein colour while green.
+        let fine = 0.25 * structure.fine_veins[i];
+        let major = structure.major_veins[i];
+        for k in 0..3 {
+            let vein_c = vein[k] * green + c[k] * 1.3 * (1.0 - green);
+            c[k] = (c[k] * (1.0 + fine)) * (1.0 - 0.7 * major) + vein_c * 0.7 * major;
+            c[k] *= 1.0 + 0.16 * (structure.mottle[i] - 0.5);
+        }
+        Rgb(c.map(linear_to_srgb))
+    })
+}
+
+fn linear_to_srgb(c: f32) -> u8 {
+    let c = c.clamp(0.0, 1.0);
+    let s = if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0).round() as u8
+}
+
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
