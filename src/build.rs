@@ -54,6 +54,8 @@ pub enum BuildError {
     Output { file: PathBuf, message: String },
     #[error("{0}")]
     Input(String),
+    #[error("{file}: {message}")]
+    Geometry { file: PathBuf, message: String },
 }
 
 /// One species built.
@@ -156,6 +158,8 @@ pub fn build_one(table_path: &Path, config: &BuildConfig) -> Result<Built, Build
     let started = Instant::now();
     let name = species_name(table_path);
     let table = species::load(table_path)?;
+    check_above_ground(&table, config.resolution)
+        .map_err(|message| BuildError::Geometry { file: table_path.to_path_buf(), message })?;
     let (scene, falls) = plant_scene(&name, &table, config);
     let output = config.out_dir.join(format!("{name}.glb"));
     let bytes = crate::gltf_writer::to_glb(&scene)
@@ -165,6 +169,45 @@ pub fn build_one(table_path: &Path, config: &BuildConfig) -> Result<Built, Build
         write_previews(&name, &output, &config.out_dir.join("previews"))?;
     }
     Ok(Built { name, output, bytes: bytes.len(), seconds: started.elapsed().as_secs_f64(), falls })
+}
+
+/// Every key shape of every leaf and petal, in place, must stay above the ground y = 0: a table
+/// can be valid field by field and still bury a drooping leaf.
+pub fn check_above_ground(table: &SpeciesTable, resolution: Resolution) -> Result<(), String> {
+    let geometry = plant::grow(table, resolution);
+    let tolerance = 1e-4;
+    for (k, surface) in geometry.leaves.surfaces.iter().enumerate() {
+        for (i, placement) in geometry.leaves.placements.iter().enumerate() {
+            let low = surface.positions.iter().map(|p| placement.apply(p.as_dvec3()).y).fold(f64::INFINITY, f64::min);
+            if low < -tolerance {
+                return Err(format!(
+                    "leaves.items[{i}]: the {} leaf reaches {:.1} cm below the ground; raise attach_height_m, or lessen the leaf's tilt_deg/curl_deg (or senescence.droop_deg/curl_deg)",
+                    plant::LEAF_KEYS[k],
+                    -low * 100.0
+                ));
+            }
+        }
+    }
+    for whorl in &geometry.whorls {
+        for (k, surface) in whorl.set.surfaces.iter().enumerate() {
+            for (i, placement) in whorl.set.placements.iter().enumerate() {
+                let low = surface
+                    .positions
+                    .iter()
+                    .map(|p| geometry.flower.apply(placement.apply(p.as_dvec3())).y)
+                    .fold(f64::INFINITY, f64::min);
+                if low < -tolerance {
+                    return Err(format!(
+                        "flower.whorls[{}].shapes.{}: petal {i} reaches {:.1} cm below the ground",
+                        whorl.index,
+                        plant::PETAL_KEYS[k],
+                        -low * 100.0
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.

@@ -32,7 +32,7 @@ fn inspect_reports_what_the_file_holds() {
     let json: serde_json::Value = serde_json::from_slice(&run(&["inspect", "--json", file.to_str().unwrap()]).stdout).unwrap();
     let asset = florigen::gltf_reader::load(&file).unwrap();
     assert_eq!(json["nodes"], asset.nodes.len());
-    assert_eq!(json["clips"].as_array().unwrap().len(), 5);
+    assert_eq!(json["clips"].as_array().unwrap().len(), 6);
     let b = &json["bytes"];
     let parts = b["json"].as_u64().unwrap() + b["geometry"].as_u64().unwrap() + b["animation"].as_u64().unwrap() + b["images"].as_u64().unwrap();
     let total = json["file_bytes"].as_u64().unwrap();
@@ -56,7 +56,7 @@ fn preview_renders_a_frame_and_a_contact_sheet_from_the_file() {
     assert_eq!(image::open(&sheet).unwrap().to_rgb8().dimensions(), (128, 128));
     let out = run(&["preview", file.to_str().unwrap(), "--clip", "nope"]);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no clip named \"nope\" (clips: bloom, fall_calm, fall_breeze, fall_strong, lifecycle)"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no clip named \"nope\" (clips: bloom, fall_calm, fall_breeze, fall_strong, seasons, lifecycle)"));
 }
 
 #[test]
@@ -69,13 +69,16 @@ fn build_writes_previews_and_prints_the_fall_report() {
     for wind in ["calm", "breeze", "strong"] {
         assert!(text.lines().any(|l| l.starts_with("lily") && l.contains(wind)), "report row for {wind}: {text}");
     }
-    for clip in ["bloom", "fall_calm", "fall_breeze", "fall_strong", "lifecycle"] {
+    for clip in ["bloom", "fall_calm", "fall_breeze", "fall_strong", "seasons", "lifecycle"] {
         assert!(dir.path().join(format!("previews/lily-{clip}.png")).exists(), "{clip} preview");
     }
     let asset = florigen::gltf_reader::load(&dir.path().join("lily.glb")).unwrap();
     let life = asset.clip("lifecycle").unwrap();
     let strong = asset.clip("fall_strong").unwrap();
     let bloom = asset.clip("bloom").unwrap();
-    let expected = bloom.duration() + florigen::build::LIFECYCLE_PAUSE_S + strong.duration();
+    // Bloom, pause, the strong fall, then the leaves' ageing (lily: senescent_s − mature_s).
+    let table = florigen::species::load(&table_path("lily")).unwrap();
+    let ageing = (table.leaves.seasons.senescent_s - table.leaves.seasons.mature_s) as f32;
+    let expected = bloom.duration() + florigen::build::LIFECYCLE_PAUSE_S + strong.duration() + ageing;
     assert!((life.duration() - expected).abs() < 1e-3, "--wind strong picks the strong fall: {} vs {expected}", life.duration());
 }

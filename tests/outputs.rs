@@ -40,8 +40,13 @@ fn gltf_importer_finds_the_contract_nodes_meshes_and_textures() {
         for required in ["stem", "flower", "receptacle", name] {
             assert!(names.contains(&required), "{name}: node {required} missing");
         }
-        let leaves = names.iter().filter(|n| n.starts_with("leaf.")).count();
-        assert_eq!(leaves, table.leaves.items.len(), "{name}: leaves");
+        let leaf = |n: &&&str| n.strip_prefix("leaf.").is_some_and(|i| i.parse::<usize>().is_ok());
+        assert_eq!(names.iter().filter(leaf).count(), table.leaves.items.len(), "{name}: leaves");
+        for i in 0..table.leaves.items.len() {
+            for stage in ["spring", "summer", "autumn", "senescent"] {
+                assert!(names.contains(&format!("leaf.{i}.{stage}").as_str()), "{name}: leaf.{i}.{stage}");
+            }
+        }
         for (w, whorl) in table.flower.whorls.iter().enumerate() {
             let petals: Vec<_> = doc
                 .nodes()
@@ -56,8 +61,8 @@ fn gltf_importer_finds_the_contract_nodes_meshes_and_textures() {
             assert!(prim.material().double_sided(), "{name}: petals are double-sided");
             assert!(prim.material().pbr_metallic_roughness().base_color_texture().is_some());
         }
-        // Textures: stem, leaf, one per whorl; all embedded.
-        assert_eq!(images.len(), 2 + table.flower.whorls.len(), "{name}: images");
+        // Textures: stem, four leaf seasons, one per whorl; all embedded.
+        assert_eq!(images.len(), 5 + table.flower.whorls.len(), "{name}: images");
         assert!(buffers.len() == 1 && matches!(doc.buffers().next().unwrap().source(), gltf::buffer::Source::Bin), "{name}: self-contained");
         assert!(doc.animations().any(|a| a.name() == Some("bloom")), "{name}: bloom clip");
     }
@@ -87,6 +92,8 @@ fn nothing_is_below_the_ground_in_the_bud_or_in_full_bloom() {
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let bloom = asset.clip("bloom").unwrap();
         for t in [0.0, bloom.duration() * 0.5, bloom.duration()] {
+            // (The fall, seasons and lifecycle clips are checked over their whole length in
+            // tests/fall.rs and tests/seasons.rs.)
             let pose = Pose::at(&asset, Some(bloom), t);
             let world = pose.world(&asset);
             for i in 0..asset.nodes.len() {

@@ -1,0 +1,179 @@
+//! Leaves through the seasons: the curl factor, the sampled `seasons` shapes against the
+//! control-point model, the synthesised textures' seams, histogram, repetition and hue, and
+//! which texture is visible when.
+
+mod common;
+use common::*;
+use florigen::animation::seasons::{variant_name, SeasonTimes};
+use florigen::geometry::bezier::{self, Resolution};
+use florigen::geometry::lamina;
+use florigen::gltf_reader::{self, Asset, Pose};
+use florigen::leaves::{self, synthesis, venation, STAGES, TEXTURE_SIZE};
+
+#[test]
+fn curl_factor_grows_towards_the_margins_and_more_across_than_along_for_every_species() {
+    for name in SPECIES {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let k = lamina::curl_factors(&table.leaves.mature, &table.leaves.senescence);
+        for i in [1, 2] {
+            assert!(k[i][0] > k[i][1] && k[i][3] > k[i][2], "{name}: margin vs centre {k:?}");
+        }
+        // The widest margin (at full distance across) against the tip (at full distance along).
+        assert!(k[1][0].max(k[2][0]) > k[3][0], "{name}: across vs along {k:?}");
+    }
+}
+
+fn morphed_local(asset: &Asset, pose: &Pose, i: usize) -> Vec<glam::Vec3> {
+    let prim = &asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[0];
+    let mut p = prim.positions.clone();
+    for (k, (dp, _)) in prim.targets.iter().enumerate() {
+        for (v, d) in p.iter_mut().zip(dp) {
+            *v += *d * pose.weights[i][k];
+        }
+    }
+    p
+}
+
+#[test]
+fn sampled_seasons_match_the_control_point_model_and_show_the_right_stage() {
+    let res = Resolution::default();
+    for name in SPECIES {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        let clip = asset.clip("seasons").unwrap();
+        let times = SeasonTimes::from_table(&table);
+        let keys = [
+            lamina::control_points(&table.leaves.young),
+            lamina::control_points(&table.leaves.mature),
+            lamina::senescent_control_points(&table.leaves.mature, &table.leaves.senescence),
+        ];
+        for k in 0..=40 {
+            let t = clip.duration() as f64 * k as f64 / 40.0 + 0.007;
+            let pose = Pose::at(&asset, Some(clip), t as f32);
+            // Paper eqs. 12–13 (phase 2 from t1): the control points at t.
+            let grid = if t < times.mature {
+                let s = ((t - times.unfold) / (times.mature - times.unfold)).clamp(0.0, 1.0);
+                bezier::lerp_grid(&keys[0], &keys[1], s)
+            } else {
+                let s = ((t - times.mature) / (times.senescent - times.mature)).clamp(0.0, 1.0);
+                bezier::lerp_grid(&keys[1], &keys[2], s)
+            };
+            let stage = times.stage_at(t);
+            for leaf in 0..table.leaves.items.len() {
+                for (s, st) in STAGES.iter().enumerate() {
+                    let node = asset.node(&variant_name(leaf, s)).unwrap();
+                    let visible = pose.scale[node].x;
+                    assert_eq!(visible, if s == stage { 1.0 } else { 0.0 }, "{name} t={t:.2}: leaf.{leaf}.{}", st.name);
+                    if s == stage {
+                        let material = asset.meshes[asset.nodes[node].mesh.unwrap()].primitives[0].material.unwrap();
+                        assert_eq!(asset.materials[material].name, format!("leaf.{}", st.name));
+                        let got = morphed_local(&asset, &pose, node);
+                        for a in 0..=res.nu {
+                            for b in 0..=res.nv {
+                                let want = bezier::eval(&grid, a as f64 / res.nu as f64, b as f64 / res.nv as f64);
+                                let err = (got[a * (res.nv + 1) + b].as_dvec3() - want).length();
+                                assert!(err < 1e-5, "{name} leaf.{leaf} at t={t:.2}: {err:e} m");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn no_leaf_goes_below_the_ground_in_any_season() {
+    for name in SPECIES {
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        for clip_name in ["seasons", "lifecycle"] {
+            let clip = asset.clip(clip_name).unwrap();
+            for k in 0..=60 {
+                let t = clip.duration() * k as f32 / 60.0;
+                let pose = Pose::at(&asset, Some(clip), t);
+                let world = pose.world(&asset);
+                for i in (0..asset.nodes.len()).filter(|&i| asset.nodes[i].name.starts_with("leaf.")) {
+                    for (positions, _) in pose.vertices(&asset, &world, i) {
+                        let low = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+                        assert!(low >= -1e-4, "{name} {clip_name}: {} at {low} m, t = {t}", asset.nodes[i].name);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Mean absolute difference between horizontally neighbouring texels: across the wrap, and
+/// inside.
+fn seam_and_interior(map: &[f32], n: usize) -> (f64, f64) {
+    let (mut seam, mut inner) = (0.0, 0.0);
+    for y in 0..n {
+        seam += (map[y * n + n - 1] - map[y * n]).abs() as f64;
+        inner += (map[y * n + n / 2] - map[y * n + n / 2 + 1]).abs() as f64;
+    }
+    (seam / n as f64, inner / n as f64)
+}
+
+fn transpose(map: &[f32], n: usize) -> Vec<f32> {
+    (0..n * n).map(|i| map[(i % n) * n + i / n]).collect()
+}
+
+#[test]
+fn synthesised_lamina_tiles_without_seams_keeps_the_histogram_and_does_not_repeat() {
+    let exemplar = venation::grow(11);
+    let n = TEXTURE_SIZE;
+    let out = synthesis::tile_and_blend(&[&exemplar.veins, &exemplar.mottle], exemplar.size, n, leaves::SYNTHESIS_CELLS, 11);
+    for (c, (map, source)) in out.iter().zip([&exemplar.veins, &exemplar.mottle]).enumerate() {
+        for (dir, m) in [("across", map.clone()), ("down", transpose(map, n))] {
+            let (seam, inner) = seam_and_interior(&m, n);
+            assert!(seam <= 1.5 * inner + 0.01, "channel {c} {dir}: seam {seam:.4} vs interior {inner:.4}");
+        }
+        // 1-Wasserstein distance between the value distributions, via 200 quantiles.
+        let quantiles = |v: &[f32]| {
+            let mut s = v.to_vec();
+            s.sort_by(f32::total_cmp);
+            (0..200).map(|k| s[(k * s.len() + s.len() / 2) / 200]).collect::<Vec<_>>()
+        };
+        let (a, b) = (quantiles(source), quantiles(map));
+        let w1 = a.iter().zip(&b).map(|(x, y)| (x - y).abs() as f64).sum::<f64>() / 200.0;
+        assert!(w1 < 0.03, "channel {c}: histogram moved by {w1:.4}");
+        // A plain tiling would repeat every exemplar width (n / (cells/2) texels).
+        let period = n / (leaves::SYNTHESIS_CELLS / 2);
+        let shifted = |dx: usize| (0..n * n).map(|i| (map[i] - map[(i / n) * n + (i % n + dx) % n]).abs() as f64).sum::<f64>();
+        assert!(shifted(period) > 0.6 * shifted(37), "channel {c} repeats with the exemplar's period");
+    }
+}
+
+fn mean_hue_saturation_value(img: &image::RgbImage) -> (f64, f64, f64) {
+    let n = img.pixels().len() as f64;
+    let mean = img.pixels().fold([0.0f64; 3], |a, p| [a[0] + p[0] as f64, a[1] + p[1] as f64, a[2] + p[2] as f64]).map(|c| c / n / 255.0);
+    let (max, min) = (mean.iter().cloned().fold(0.0, f64::max), mean.iter().cloned().fold(1.0, f64::min));
+    let d = max - min;
+    let hue = if d < 1e-9 {
+        0.0
+    } else if max == mean[0] {
+        60.0 * (((mean[1] - mean[2]) / d).rem_euclid(6.0))
+    } else if max == mean[1] {
+        60.0 * ((mean[2] - mean[0]) / d + 2.0)
+    } else {
+        60.0 * ((mean[0] - mean[1]) / d + 4.0)
+    };
+    (hue, if max > 0.0 { d / max } else { 0.0 }, max)
+}
+
+#[test]
+fn stage_colours_move_from_green_through_yellow_or_red_to_brown_and_are_reproducible() {
+    for name in SPECIES {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let structure = leaves::structure(table.seed);
+        let hsv: Vec<_> = STAGES.iter().map(|s| mean_hue_saturation_value(&leaves::stage_texture(&structure, *s, &table.leaves))).collect();
+        let [spring, summer, autumn, dead] = [hsv[0], hsv[1], hsv[2], hsv[3]];
+        assert!((70.0..160.0).contains(&spring.0) && (70.0..160.0).contains(&summer.0), "{name}: green {hsv:?}");
+        assert!(autumn.0 < 65.0, "{name}: autumn turns yellow or red {hsv:?}");
+        assert!(dead.0 < 45.0 && dead.1 < autumn.1, "{name}: senescent brown is duller {hsv:?}");
+    }
+    let table = florigen::species::load(&table_path("lily")).unwrap();
+    let a = leaves::stage_texture(&leaves::structure(5), STAGES[2], &table.leaves);
+    assert_eq!(a, leaves::stage_texture(&leaves::structure(5), STAGES[2], &table.leaves), "same seed, same texels");
+    assert_ne!(a, leaves::stage_texture(&leaves::structure(6), STAGES[2], &table.leaves), "another seed, another leaf");
+}
