@@ -58,6 +58,21 @@ pub enum BuildError {
     Geometry { file: PathBuf, message: String },
 }
 
+/// Wall time of each pipeline stage for one species, s, in order.
+#[derive(Clone, Debug, Default)]
+pub struct Timings {
+    pub stages: Vec<(&'static str, f64)>,
+}
+
+impl Timings {
+    fn time<T>(&mut self, stage: &'static str, work: impl FnOnce() -> T) -> T {
+        let started = Instant::now();
+        let out = work();
+        self.stages.push((stage, started.elapsed().as_secs_f64()));
+        out
+    }
+}
+
 /// One species built.
 #[derive(Clone, Debug)]
 pub struct Built {
@@ -67,6 +82,7 @@ pub struct Built {
     pub seconds: f64,
     /// One report per wind.
     pub falls: Vec<FallReport>,
+    pub timings: Timings,
 }
 
 /// The tables to build: each input as a bundled species name or a path to a JSON table.
@@ -119,18 +135,22 @@ pub const LIFECYCLE_PAUSE_S: f32 = 0.5;
 /// geometry first (clips name the organs it places and the fall simulates its meshes), then
 /// bloom, the three falls and the lifecycle that strings them together, then the scene that
 /// binds meshes, nodes and clips.
-pub fn plant_scene(name: &str, table: &SpeciesTable, config: &BuildConfig) -> (Scene, Vec<FallReport>) {
-    let geometry = plant::grow(table, config.resolution);
-    let bloom = bloom::clip(table);
+pub fn plant_scene(name: &str, table: &SpeciesTable, config: &BuildConfig) -> (Scene, Vec<FallReport>, Timings) {
+    let mut timings = Timings::default();
+    let geometry = timings.time("geometry", || plant::grow(table, config.resolution));
+    let bloom = timings.time("bloom", || bloom::clip(table));
     let settings = FallSettings::default();
-    let falls: Vec<_> = Beaufort::ALL.iter().map(|&wind| fall::simulate(table, &geometry, wind, &settings)).collect();
+    let falls: Vec<_> = timings.time("fall (3 winds)", || {
+        Beaufort::ALL.iter().map(|&wind| fall::simulate(table, &geometry, wind, &settings)).collect()
+    });
     let mut clips = vec![bloom.clone()];
     clips.extend(falls.iter().map(|f| fall::clip(f, &fall::clip_name(f.wind), 0.0, true)));
     clips.push(seasons::clip(table));
     let chosen = falls.iter().find(|f| f.wind == config.lifecycle_wind).expect("all winds simulated");
     clips.push(lifecycle(table, &bloom, chosen));
     let reports = falls.iter().map(fall::report).collect();
-    (scene::compose(name, table, &geometry, clips), reports)
+    let scene = timings.time("scene + textures", || scene::compose(name, table, &geometry, clips));
+    (scene, reports, timings)
 }
 
 /// Bloom, a pause, the fall in the chosen wind (the bloom's weights already end open), then the
@@ -160,15 +180,17 @@ pub fn build_one(table_path: &Path, config: &BuildConfig) -> Result<Built, Build
     let table = species::load(table_path)?;
     check_above_ground(&table, config.resolution)
         .map_err(|message| BuildError::Geometry { file: table_path.to_path_buf(), message })?;
-    let (scene, falls) = plant_scene(&name, &table, config);
+    let (scene, falls, mut timings) = plant_scene(&name, &table, config);
     let output = config.out_dir.join(format!("{name}.glb"));
-    let bytes = crate::gltf_writer::to_glb(&scene)
+    let bytes = timings
+        .time("glTF writer", || crate::gltf_writer::to_glb(&scene))
         .map_err(|e| BuildError::Output { file: output.clone(), message: e.to_string() })?;
     write_atomically(&output, &bytes)?;
     if config.previews {
-        write_previews(&name, &output, &config.out_dir.join("previews"))?;
+        let dir = config.out_dir.join("previews");
+        timings.time("previews", || write_previews(&name, &output, &dir))?;
     }
-    Ok(Built { name, output, bytes: bytes.len(), seconds: started.elapsed().as_secs_f64(), falls })
+    Ok(Built { name, output, bytes: bytes.len(), seconds: started.elapsed().as_secs_f64(), falls, timings })
 }
 
 /// Every key shape of every leaf and petal, in place, must stay above the ground y = 0: a table

@@ -38,6 +38,9 @@ enum Command {
         /// drift, flutter frequency, keyframes before/after reduction, simulation time).
         #[arg(long)]
         report: bool,
+        /// Print the wall time of each pipeline stage per species.
+        #[arg(long)]
+        timings: bool,
         /// Wind of the lifecycle clip: calm, breeze or strong.
         #[arg(long, default_value = "breeze", value_parser = ["calm", "breeze", "strong"])]
         wind: String,
@@ -88,7 +91,7 @@ enum Command {
 
 fn main() -> ExitCode {
     match Cli::parse().command {
-        Command::Build { species, out, species_dir, previews, report, wind, resolution_u, resolution_v } => {
+        Command::Build { species, out, species_dir, previews, report, timings, wind, resolution_u, resolution_v } => {
             if !(1..=256).contains(&resolution_u) || !(1..=256).contains(&resolution_v) {
                 eprintln!("error: --resolution-u and --resolution-v must be in 1..=256");
                 return ExitCode::from(2);
@@ -101,7 +104,7 @@ fn main() -> ExitCode {
                 previews,
                 lifecycle_wind: florigen::physics::Beaufort::from_name(&wind).expect("clap checked the name"),
             };
-            run_build(&config, report)
+            run_build(&config, report, timings)
         }
         Command::Preview { file, clip, time, frames, columns, size, focus, out } => {
             match florigen::cli_preview(&file, clip.as_deref(), time, frames, columns, size, focus.as_deref(), out.as_deref()) {
@@ -136,7 +139,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_build(config: &BuildConfig, report: bool) -> ExitCode {
+fn run_build(config: &BuildConfig, report: bool, timings: bool) -> ExitCode {
     let tables = match build::resolve_inputs(config) {
         Ok(t) => t,
         Err(e) => {
@@ -159,6 +162,10 @@ fn run_build(config: &BuildConfig, report: bool) -> ExitCode {
                     b.bytes as f64 / 1024.0,
                     b.seconds
                 );
+                if timings {
+                    let stages: Vec<String> = b.timings.stages.iter().map(|(s, t)| format!("{s} {t:.3} s")).collect();
+                    println!("      timings: {}", stages.join(", "));
+                }
                 reports.push((b.name.clone(), b.falls));
             }
             Err(e) => {

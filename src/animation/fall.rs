@@ -274,8 +274,9 @@ fn fall_one(
     // Interpolated poses must keep every vertex above the ground too (−0.05 mm for rounding).
     let above_ground = |translation: DVec3, rotation: DQuat| {
         let (world_rotation, world_origin) = (flower.rotation * rotation, flower.apply(translation));
-        let com = shell.centre_of_mass;
-        shell.vertices.iter().all(|v| (world_origin + world_rotation * (*v + com)).y >= -5e-5)
+        let com = world_origin + world_rotation * shell.centre_of_mass;
+        // Cheap bound first: a petal whose bounding sphere clears the ground clears it.
+        com.y - shell.bounding_radius >= 0.0 || shell.vertices.iter().all(|v| (com + world_rotation * *v).y >= -5e-5)
     };
     let keys = reduce(&times, &translations, &rotations, settings.tolerance, above_ground);
     lift_clear_of_ground(&times, &mut translations, &rotations, &keys, flower, shell);

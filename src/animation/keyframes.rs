@@ -2,11 +2,12 @@
 //! translation and spherical-linear rotation between kept keys stay within a stated error of
 //! every dropped sample.
 //!
-//! Greedy forward scan: from the last kept key, extend the span while every sample inside it is
-//! within tolerance; when a span fails, the sample before becomes a key. Alternatives: Douglas–
-//! Peucker (recursive split at the worst sample) keeps a similar number of keys but its worst
-//! case is quadratic in the clip; the greedy scan is linear in practice and never exceeds the
-//! tolerance by construction.
+//! Greedy forward scan: from the last kept key, find a far span end whose interpolation keeps
+//! every sample inside within tolerance (galloping, then bisecting), and make it the next key.
+//! Alternatives: extending one sample at a time (the first version) checked O(n²) samples and
+//! took half of the fall's build time; Douglas–Peucker (recursive split at the worst sample)
+//! keeps a similar number of keys with a quadratic worst case. Every kept span is checked, so
+//! the tolerance holds by construction.
 
 use glam::{DQuat, DVec3};
 
@@ -62,17 +63,37 @@ pub fn reduce(
             allowed(t, r)
         })
     };
+    // From each key, gallop out (2, 4, 8 … samples) while the span fits, then bisect between
+    // the last span that fitted and the first that did not: O(n log n) checks rather than the
+    // O(n²) of extending one sample at a time. Adjacent samples always make a span.
     let mut keep = vec![0];
     let mut anchor = 0;
-    let mut end = 2;
-    while end < n {
-        if !fits(anchor, end) {
-            anchor = end - 1;
-            keep.push(anchor);
+    while anchor < n - 1 {
+        let mut good = anchor + 1;
+        let mut bad = None;
+        let mut step = 2;
+        while bad.is_none() && good < n - 1 {
+            let candidate = (anchor + step).min(n - 1);
+            if fits(anchor, candidate) {
+                good = candidate;
+                step *= 2;
+            } else {
+                bad = Some(candidate);
+            }
         }
-        end += 1;
+        if let Some(mut bad) = bad {
+            while bad - good > 1 {
+                let mid = (good + bad) / 2;
+                if fits(anchor, mid) {
+                    good = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+        }
+        keep.push(good);
+        anchor = good;
     }
-    keep.push(n - 1);
     keep
 }
 
