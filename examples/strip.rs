@@ -1,5 +1,7 @@
 //! Pitch behaviour of a falling strip against Andersen, Pesavento & Wang's regimes:
-//! `cargo run --release --example strip -- I* C_K C_N` prints the pitch range and net turns.
+//! `cargo run --release --example strip -- I* C_K C_N [added_mass 0/1]` prints the pitch range
+//! and the distance fallen. (The model does not yet reproduce their flutter/tumble boundary: see
+//! the README.)
 use florigen::geometry::Surface;
 use florigen::physics::aero::ThinPlate;
 use florigen::physics::contact::Obstacles;
@@ -9,6 +11,7 @@ use glam::{DQuat, DVec3, Vec2, Vec3};
 fn main() {
     let args: Vec<f64> = std::env::args().skip(1).map(|a| a.parse().unwrap()).collect();
     let (i_star, lift, drag) = (args[0], args[1], args[2]);
+    let added_mass = args.get(3).map_or(true, |&a| a != 0.0);
     let width = 0.02f32;
     let n = 8;
     let mut s = Surface::default();
@@ -19,7 +22,7 @@ fn main() {
     let k = |a: usize, b: usize| (a * (n + 1) + b) as u32;
     for i in 0..n { for j in 0..n { s.indices.extend_from_slice(&[k(i, j), k(i, j + 1), k(i + 1, j + 1), k(i, j), k(i + 1, j + 1), k(i + 1, j)]); } }
     let shell = RigidShell::new(&s, i_star * AIR_DENSITY * width as f64);
-    let params = StepParams { aero: AeroModel::ThinPlate(ThinPlate { lift, normal_drag: drag, ..Default::default() }), ..Default::default() };
+    let params = StepParams { aero: AeroModel::ThinPlate(ThinPlate { lift, normal_drag: drag, added_mass, ..Default::default() }), ..Default::default() };
     let inertia = Inertia::new(&shell, &params.aero);
     let mut st = BodyState { position: DVec3::new(0.0, 50.0, 0.0), orientation: DQuat::from_rotation_z(0.26), velocity: DVec3::ZERO, angular_velocity: DVec3::ZERO };
     let wind = Wind::uniform(DVec3::ZERO);
