@@ -82,7 +82,8 @@ pub struct PetalFall {
     pub descent_speed: f64,
     /// Displacement of the centre of mass along the wind (+X), m.
     pub drift_m: f64,
-    /// Oscillation frequency of the petal's tilt while airborne, Hz.
+    /// Oscillation frequency of the petal's tilt in free flight (before landing, not touching
+    /// the stem), Hz.
     pub flutter_hz: f64,
 }
 
@@ -204,6 +205,7 @@ fn fall_one(
     let (t0, r0) = to_local(&state);
     let mut translations = vec![t0];
     let mut rotations = vec![r0];
+    // The tilt of the petal in free flight (before landing, touching nothing), for the flutter.
     let mut tilt = vec![(state.orientation * shell.mean_normal).x];
 
     let dt = params.dt;
@@ -256,6 +258,8 @@ fn fall_one(
             let (tr, ro) = to_local(&state);
             translations.push(tr);
             rotations.push(ro);
+        }
+        if n % per_sample == 0 && landed_at.is_none() && !touching.any() {
             tilt.push((state.orientation * shell.mean_normal).x);
         }
         if resting {
@@ -281,14 +285,13 @@ fn fall_one(
     let keys = reduce(&times, &translations, &rotations, settings.tolerance, above_ground);
     lift_clear_of_ground(&times, &mut translations, &rotations, &keys, flower, shell);
     let air_time = landed_at.unwrap_or(*times.last().unwrap_or(&0.0)).max(1e-9);
-    let air_samples = times.iter().take_while(|&&t| t <= air_time).count();
     PetalFall {
         node: placement.name.clone(),
         release_s: release,
         rest_s,
         descent_speed: (start.y - state.position.y).max(0.0) / air_time,
         drift_m: state.position.x - start.x,
-        flutter_hz: oscillation_hz(&tilt[..air_samples.max(1)], settings.sample_interval_s),
+        flutter_hz: oscillation_hz(&tilt, settings.sample_interval_s),
         times,
         translations,
         rotations,
