@@ -170,3 +170,19 @@ fn published_schema_matches_the_reader_and_tables_reference_it() {
 fn tulip_like(name: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(table_path(name)).unwrap()).unwrap()
 }
+
+#[test]
+fn a_leaf_that_would_reach_below_the_ground_is_refused_with_its_field() {
+    // Valid field by field, but the senescent leaf droops into the soil.
+    let dir = tempfile::tempdir().unwrap();
+    let mut t = tulip();
+    t["leaves"]["items"][0]["attach_height_m"] = json!(0.001);
+    t["leaves"]["senescence"]["droop_deg"] = json!(80.0);
+    let path = dir.path().join("buried.json");
+    std::fs::write(&path, serde_json::to_string(&t).unwrap()).unwrap();
+    let out = florigen().arg("build").arg(&path).arg("-o").arg(dir.path()).output().unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("buried.json: leaves.items[0]: the senescent leaf reaches"), "{stderr}");
+    assert!(!dir.path().join("buried.glb").exists());
+}
