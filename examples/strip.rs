@@ -31,7 +31,7 @@ fn main() {
         st = step(&shell, &inertia, &st, &params, &wind, &Obstacles::default(), i as f64 * 1e-3).0;
         let x = st.orientation * DVec3::X;
         let a = x.y.atan2(x.x);
-        if a - last > 3.14159 { turns -= 1.0 } else if last - a > 3.14159 { turns += 1.0 }
+        if a - last > std::f64::consts::PI { turns -= 1.0 } else if last - a > std::f64::consts::PI { turns += 1.0 }
         last = a;
         let p = a + turns * std::f64::consts::TAU;
         lo = lo.min(p); hi = hi.max(p);

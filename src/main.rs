@@ -107,7 +107,8 @@ fn main() -> ExitCode {
             run_build(&config, report, timings)
         }
         Command::Preview { file, clip, time, frames, columns, size, focus, out } => {
-            match florigen::cli_preview(&file, clip.as_deref(), time, frames, columns, size, focus.as_deref(), out.as_deref()) {
+            let request = florigen::preview::PreviewRequest { file, clip, time, frames, columns, size, focus, out };
+            match florigen::preview::render_request(&request) {
                 Ok(path) => {
                     println!("wrote {}", path.display());
                     ExitCode::SUCCESS

@@ -361,3 +361,63 @@ fn label(img: &mut RgbImage, text: &str) {
         }
     }
 }
+
+/// What `florigen preview` was asked to draw.
+#[derive(Clone, Debug)]
+pub struct PreviewRequest {
+    pub file: std::path::PathBuf,
+    /// Clip to play; None: the rest pose, or the first clip for a contact sheet.
+    pub clip: Option<String>,
+    /// Time in the clip for a single frame, s.
+    pub time: f32,
+    /// Frames of a contact sheet; None: a single frame.
+    pub frames: Option<usize>,
+    pub columns: usize,
+    /// Edge of each frame, pixels.
+    pub size: u32,
+    /// Node to frame the camera on.
+    pub focus: Option<String>,
+    /// Output PNG; None: beside the file.
+    pub out: Option<std::path::PathBuf>,
+}
+
+/// Renders the requested file and writes a PNG; returns its path.
+pub fn render_request(req: &PreviewRequest) -> Result<std::path::PathBuf, String> {
+    let (file, clip, time, frames, columns, size) = (&req.file, req.clip.as_deref(), req.time, req.frames, req.columns, req.size);
+    let (focus, out) = (req.focus.as_deref(), req.out.as_deref());
+    let asset = crate::gltf_reader::load(file).map_err(|e| e.to_string())?;
+    let clip_data = match clip {
+        Some(name) => Some(asset.clip(name).ok_or_else(|| {
+            let names: Vec<&str> = asset.clips.iter().map(|c| c.name.as_str()).collect();
+            format!("{}: no clip named {name:?} (clips: {})", file.display(), names.join(", "))
+        })?),
+        None if frames.is_some() => asset.clips.first(),
+        None => None,
+    };
+    if !(16..=4096).contains(&size) {
+        return Err(format!("--size must be in 16..=4096 (got {size})"));
+    }
+    let focus = match focus {
+        Some(name) => Some(asset.node(name).ok_or_else(|| format!("{}: no node named {name:?}", file.display()))?),
+        None => None,
+    };
+    let opts = PreviewOptions { width: size, height: size, ..Default::default() };
+    let image = match frames {
+        Some(n) => contact_sheet(&asset, clip_data, n, columns, focus, &opts),
+        None => {
+            let (min, max) = clip_bounds(&asset, clip_data, 1, focus);
+            let camera = Camera::framing(min, max, &opts);
+            render(&asset, clip_data, time, &camera, &opts)
+        }
+    };
+    let path = match out {
+        Some(p) => p.to_path_buf(),
+        None => {
+            let stem = file.file_stem().map_or("preview".into(), |s| s.to_string_lossy().into_owned());
+            let suffix = clip_data.map_or(String::new(), |c| format!("-{}", c.name));
+            file.with_file_name(format!("{stem}{suffix}.png"))
+        }
+    };
+    image.save(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(path)
+}

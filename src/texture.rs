@@ -1,4 +1,4 @@
-//! Procedural textures for petals, leaves and the stem, painted from the table's colours so a new
+//! Procedural textures for petals and the stem (leaves: see `leaves`), painted from the table's colours so a new
 //! species needs no image files. Deterministic: the same table and seed give the same pixels.
 //!
 //! Texture space follows the tessellation (`geometry::bezier`): s runs across the blade, t from
@@ -6,7 +6,7 @@
 //! position across each row, vertical lines in the image become veins that fan out from the
 //! base and meet at the tip, as a petal's do.
 
-use crate::species::{LeafColour, PetalColour};
+use crate::species::PetalColour;
 use image::{Rgb, RgbImage};
 
 /// Edge length of every generated texture, pixels.
@@ -44,25 +44,6 @@ pub fn petal(colour: &PetalColour, seed: u64) -> RgbImage {
         }
         let n = fbm(s * 8.0, along * 8.0, seed, 8);
         shade(c, 1.0 + 0.08 * (n - 0.5))
-    })
-}
-
-/// Leaf texture: lamina colour, a strong midrib and secondary veins running to the margin.
-pub fn leaf(colour: &LeafColour, seed: u64) -> RgbImage {
-    let lamina = rgb(&colour.lamina.rgb());
-    let vein = rgb(&colour.vein.rgb());
-    RgbImage::from_fn(SIZE, SIZE, |x, y| {
-        let s = (x as f32 + 0.5) / SIZE as f32;
-        let along = 1.0 - (y as f32 + 0.5) / SIZE as f32;
-        let from_mid = (s - 0.5).abs();
-        let midrib = (-(from_mid / 0.012).powi(2)).exp();
-        let w = along - 0.8 * from_mid;
-        let count = 9.0;
-        let d = ((w * count).fract() - 0.5).abs() / count;
-        let secondary = (-(d / 0.005).powi(2)).exp() * smoothstep(0.02, 0.06, from_mid);
-        let c = mix(lamina, vein, (0.8 * midrib + 0.45 * secondary).min(1.0));
-        let n = fbm(s * 10.0, along * 10.0, seed, 10);
-        shade(c, 1.0 + 0.12 * (n - 0.5))
     })
 }
 

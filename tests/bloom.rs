@@ -7,7 +7,7 @@ use florigen::animation::bloom;
 use florigen::geometry::bezier::{self, ControlGrid, Resolution};
 use florigen::geometry::lamina;
 use florigen::gltf_reader::{self, Asset, Pose};
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 
 /// The paper's eqs. (2)–(4): the control points of a petal at time t.
 fn control_points_at(keys: &[ControlGrid; 3], s: &bloom::PetalSchedule, t: f64) -> ControlGrid {
@@ -20,18 +20,6 @@ fn control_points_at(keys: &[ControlGrid; 3], s: &bloom::PetalSchedule, t: f64) 
     } else {
         keys[2]
     }
-}
-
-/// Morphed positions of node i's mesh in the mesh's own frame (glTF: base + Σ wₖ·Δₖ).
-fn morphed_local(asset: &Asset, pose: &Pose, i: usize) -> Vec<Vec3> {
-    let prim = &asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[0];
-    let mut p = prim.positions.clone();
-    for (k, (dp, _)) in prim.targets.iter().enumerate() {
-        for (v, d) in p.iter_mut().zip(dp) {
-            *v += *d * pose.weights[i][k];
-        }
-    }
-    p
 }
 
 #[test]

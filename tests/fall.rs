@@ -19,13 +19,8 @@ fn no_vertex_goes_below_the_ground_at_any_sampled_time() {
             let steps = (clip.duration() / 0.02).ceil() as usize;
             for k in 0..=steps {
                 let t = k as f32 * 0.02;
-                let pose = Pose::at(&asset, Some(clip), t);
-                let world = pose.world(&asset);
-                for i in 0..asset.nodes.len() {
-                    for (positions, _) in pose.vertices(&asset, &world, i) {
-                        let low = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-                        assert!(low >= -1e-4, "{name} {clip_name}: {} at y = {low} m, t = {t}", asset.nodes[i].name);
-                    }
+                for (node, low) in lowest_vertices(&asset, Some(clip), t, |_| true) {
+                    assert!(low >= -1e-4, "{name} {clip_name}: {node} at y = {low} m, t = {t}");
                 }
             }
         }

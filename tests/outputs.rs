@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use florigen::gltf_reader::{self, Pose};
+use florigen::gltf_reader;
 
 #[test]
 fn every_species_passes_the_khronos_validator_with_no_errors_or_warnings() {
@@ -94,13 +94,8 @@ fn nothing_is_below_the_ground_in_the_bud_or_in_full_bloom() {
         for t in [0.0, bloom.duration() * 0.5, bloom.duration()] {
             // (The fall, seasons and lifecycle clips are checked over their whole length in
             // tests/fall.rs and tests/seasons.rs.)
-            let pose = Pose::at(&asset, Some(bloom), t);
-            let world = pose.world(&asset);
-            for i in 0..asset.nodes.len() {
-                for (positions, _) in pose.vertices(&asset, &world, i) {
-                    let low = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-                    assert!(low >= -1e-4, "{name}: {} reaches y = {low} at t = {t}", asset.nodes[i].name);
-                }
+            for (node, low) in lowest_vertices(&asset, Some(bloom), t, |_| true) {
+                assert!(low >= -1e-4, "{name}: {node} reaches y = {low} at t = {t}");
             }
         }
     }

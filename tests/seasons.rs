@@ -7,7 +7,7 @@ use common::*;
 use florigen::animation::seasons::{variant_name, SeasonTimes};
 use florigen::geometry::bezier::{self, Resolution};
 use florigen::geometry::lamina;
-use florigen::gltf_reader::{self, Asset, Pose};
+use florigen::gltf_reader::{self, Pose};
 use florigen::leaves::{self, synthesis, venation, STAGES, TEXTURE_SIZE};
 
 #[test]
@@ -21,17 +21,6 @@ fn curl_factor_grows_towards_the_margins_and_more_across_than_along_for_every_sp
         // The widest margin (at full distance across) against the tip (at full distance along).
         assert!(k[1][0].max(k[2][0]) > k[3][0], "{name}: across vs along {k:?}");
     }
-}
-
-fn morphed_local(asset: &Asset, pose: &Pose, i: usize) -> Vec<glam::Vec3> {
-    let prim = &asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[0];
-    let mut p = prim.positions.clone();
-    for (k, (dp, _)) in prim.targets.iter().enumerate() {
-        for (v, d) in p.iter_mut().zip(dp) {
-            *v += *d * pose.weights[i][k];
-        }
-    }
-    p
 }
 
 #[test]
@@ -90,13 +79,8 @@ fn no_leaf_goes_below_the_ground_in_any_season() {
             let clip = asset.clip(clip_name).unwrap();
             for k in 0..=60 {
                 let t = clip.duration() * k as f32 / 60.0;
-                let pose = Pose::at(&asset, Some(clip), t);
-                let world = pose.world(&asset);
-                for i in (0..asset.nodes.len()).filter(|&i| asset.nodes[i].name.starts_with("leaf.")) {
-                    for (positions, _) in pose.vertices(&asset, &world, i) {
-                        let low = positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-                        assert!(low >= -1e-4, "{name} {clip_name}: {} at {low} m, t = {t}", asset.nodes[i].name);
-                    }
+                for (node, low) in lowest_vertices(&asset, Some(clip), t, |n| n.starts_with("leaf.")) {
+                    assert!(low >= -1e-4, "{name} {clip_name}: {node} at {low} m, t = {t}");
                 }
             }
         }

@@ -10,7 +10,6 @@
 
 use super::{Clip, Interpolation, Track, TrackValues};
 use crate::species::SpeciesTable;
-use rand::{Rng, SeedableRng};
 
 /// Name of the clip.
 pub const CLIP: &str = "bloom";
@@ -26,35 +25,19 @@ pub struct PetalSchedule {
 impl PetalSchedule {
     /// Morph weights (w_opening, w_bloom) at time t: piecewise linear, held outside [t1, t3].
     pub fn weights(&self, t: f64) -> [f64; 2] {
-        if t <= self.bud {
-            [0.0, 0.0]
-        } else if t < self.opening {
-            [(t - self.bud) / (self.opening - self.bud), 0.0]
-        } else if t < self.bloom {
-            let s = (t - self.opening) / (self.bloom - self.opening);
-            [1.0 - s, s]
-        } else {
-            [0.0, 1.0]
-        }
+        super::two_phase_weights(t, self.bud, self.opening, self.opening, self.bloom)
     }
 }
 
 /// The schedule of every petal, `[whorl][petal]`, from the table's timing and seed.
 pub fn schedules(table: &SpeciesTable) -> Vec<Vec<PetalSchedule>> {
     let timing = &table.flower.bloom;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(table.seed ^ 0xb100_u64);
-    table
-        .flower
-        .whorls
-        .iter()
-        .enumerate()
-        .map(|(w, whorl)| {
-            (0..whorl.count)
-                .map(|_| {
-                    let jitter = if timing.petal_jitter_s > 0.0 { rng.gen_range(0.0..timing.petal_jitter_s) } else { 0.0 };
-                    let lag = w as f64 * timing.whorl_lag_s + jitter;
-                    PetalSchedule { bud: timing.bud_s + lag, opening: timing.opening_s + lag, bloom: timing.bloom_s + lag }
-                })
+    let lags = super::per_petal(table, 0xb100, timing.petal_jitter_s, |w, _, jitter| w as f64 * timing.whorl_lag_s + jitter);
+    lags.into_iter()
+        .map(|whorl| {
+            whorl
+                .into_iter()
+                .map(|lag| PetalSchedule { bud: timing.bud_s + lag, opening: timing.opening_s + lag, bloom: timing.bloom_s + lag })
                 .collect()
         })
         .collect()

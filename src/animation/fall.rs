@@ -17,7 +17,6 @@ use crate::physics::step::{step, BodyState, Inertia, StepParams};
 use crate::physics::{aero, AeroModel, Beaufort, RigidShell, Wind};
 use crate::species::{AeroChoice, SpeciesTable};
 use glam::{DQuat, DVec3};
-use rand::{Rng, SeedableRng};
 use std::time::Instant;
 
 /// Name of the fall clip in a wind: `fall_calm`, `fall_breeze`, `fall_strong`.
@@ -112,21 +111,9 @@ fn aero_model(table: &SpeciesTable) -> AeroModel {
 /// Release times of every petal, `[whorl][petal]`, s from the clip's start: outer whorl first.
 pub fn release_times(table: &SpeciesTable) -> Vec<Vec<f64>> {
     let f = &table.fall;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(table.seed ^ 0xfa11);
-    table
-        .flower
-        .whorls
-        .iter()
-        .enumerate()
-        .map(|(w, whorl)| {
-            (0..whorl.count)
-                .map(|i| {
-                    let jitter = if f.jitter_s > 0.0 { rng.gen_range(0.0..f.jitter_s) } else { 0.0 };
-                    f.release_start_s + w as f64 * f.whorl_interval_s + i as f64 * f.petal_interval_s + jitter
-                })
-                .collect()
-        })
-        .collect()
+    super::per_petal(table, 0xfa11, f.jitter_s, |w, i, jitter| {
+        f.release_start_s + w as f64 * f.whorl_interval_s + i as f64 * f.petal_interval_s + jitter
+    })
 }
 
 /// Capsules around the stem's segments and the receptacle.

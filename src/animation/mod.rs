@@ -9,7 +9,48 @@ pub mod fall;
 pub mod keyframes;
 pub mod seasons;
 
+use crate::species::SpeciesTable;
 use glam::{Quat, Vec3};
+use rand::{Rng, SeedableRng};
+
+/// Calls `time(whorl, petal, jitter)` for every petal, `[whorl][petal]`, with a seeded jitter
+/// uniform in [0, max_jitter) drawn from the table's seed mixed with `salt` (one stream per use,
+/// so bloom and fall jitter independently).
+pub fn per_petal(table: &SpeciesTable, salt: u64, max_jitter: f64, mut time: impl FnMut(usize, usize, f64) -> f64) -> Vec<Vec<f64>> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(table.seed ^ salt);
+    table
+        .flower
+        .whorls
+        .iter()
+        .enumerate()
+        .map(|(w, whorl)| {
+            (0..whorl.count as usize)
+                .map(|i| {
+                    let jitter = if max_jitter > 0.0 { rng.gen_range(0.0..max_jitter) } else { 0.0 };
+                    time(w, i, jitter)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Weights (w₁, w₂) of two morph targets that take a shape from key 0 to key 1 over
+/// [start, middle] and on to key 2 over [hold_until, end] (paper eqs. 2–4 and 12–13): with key 0
+/// as the base and targets ΔG₁, ΔG₂, phase 1 is (s, 0) and phase 2 (1 − s, s).
+pub fn two_phase_weights(t: f64, start: f64, middle: f64, hold_until: f64, end: f64) -> [f64; 2] {
+    if t <= start {
+        [0.0, 0.0]
+    } else if t < middle {
+        [(t - start) / (middle - start), 0.0]
+    } else if t < hold_until {
+        [1.0, 0.0]
+    } else if t < end {
+        let s = (t - hold_until) / (end - hold_until);
+        [1.0 - s, s]
+    } else {
+        [0.0, 1.0]
+    }
+}
 
 /// A named animation: tracks that play together.
 #[derive(Clone, Debug, PartialEq)]

@@ -41,18 +41,7 @@ impl SeasonTimes {
 
     /// Morph weights (mature, senescent) at time t.
     pub fn weights(&self, t: f64) -> [f64; 2] {
-        if t <= self.unfold {
-            [0.0, 0.0]
-        } else if t < self.mature {
-            [(t - self.unfold) / (self.mature - self.unfold), 0.0]
-        } else if t < self.ageing_start {
-            [1.0, 0.0]
-        } else if t < self.senescent {
-            let s = (t - self.ageing_start) / (self.senescent - self.ageing_start);
-            [1.0 - s, s]
-        } else {
-            [0.0, 1.0]
-        }
+        super::two_phase_weights(t, self.unfold, self.mature, self.ageing_start, self.senescent)
     }
 
     /// The stage shown at time t.

@@ -9,8 +9,8 @@
 //! - skin friction −½ρ·C_F·A·|u_t|·u_t along the plate,
 //! - circulation (Kutta) lift ½ρ·C_K·A·(n·û)·((n×û)×u), perpendicular to u, ∝ sin 2α,
 //! - added mass along the mean normal (in `step`), which slows the flutter's turns.
-//! Rotation enters through ω×rᵢ, so spinning facets feel drag and lift too (rotational damping
-//! and the Magnus-like rotational lift of APW).
+//!   Rotation enters through ω×rᵢ, so spinning facets feel drag and lift too (rotational damping
+//!   and the Magnus-like rotational lift of APW).
 //!
 //! The paper's model, [`PaperAero`], is kept as printed, with two repairs said here: its facet
 //! drag k·(n·v)·v does positive work whenever n·v < 0, so |n·v| is used; and it acts on the

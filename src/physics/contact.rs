@@ -5,10 +5,10 @@
 //!   them. Error: up to one cell (5 mm) sideways and the landed petal's cupping within a cell;
 //!   between cell centres the field is bilinear, so it has no steps to catch on.
 //! - The stem as capsules along its five segments, and the receptacle as a sphere.
-//! Every mesh vertex is tested; penetration is removed by moving the petal out along the contact
-//! normal, then inelastic normal impulses with Coulomb friction act at each contact (two
-//! Gauss–Seidel passes). Petals still in the air do not collide with each other: they rarely
-//! meet, since they leave one after another.
+//!   Every mesh vertex is tested; penetration is removed by moving the petal out along the contact
+//!   normal, then inelastic normal impulses with Coulomb friction act at each contact (two
+//!   Gauss–Seidel passes). Petals still in the air do not collide with each other: they rarely
+//!   meet, since they leave one after another.
 
 use super::shell::RigidShell;
 use super::step::{BodyState, Inertia};

@@ -85,6 +85,14 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
     DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
+impl RigidShell {
+    /// Replaces the contact vertices (given in the mesh frame), e.g. by a finer mesh's.
+    pub fn set_contact_vertices(&mut self, mesh_points: impl IntoIterator<Item = DVec3>) {
+        self.vertices = mesh_points.into_iter().map(|p| p - self.centre_of_mass).collect();
+        self.bounding_radius = self.vertices.iter().map(|v| v.length()).fold(0.0, f64::max);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,13 +132,5 @@ mod tests {
         assert!((got - want).length() < 1e-5 * want.length(), "{got:?} vs {want:?}");
         assert!(shell.inertia.x_axis.y.abs() < 1e-15 && shell.inertia.x_axis.z.abs() < 1e-15);
         assert!((shell.mean_normal.y.abs() - 1.0).abs() < 1e-12);
-    }
-}
-
-impl RigidShell {
-    /// Replaces the contact vertices (given in the mesh frame), e.g. by a finer mesh's.
-    pub fn set_contact_vertices(&mut self, mesh_points: impl IntoIterator<Item = DVec3>) {
-        self.vertices = mesh_points.into_iter().map(|p| p - self.centre_of_mass).collect();
-        self.bounding_radius = self.vertices.iter().map(|v| v.length()).fold(0.0, f64::max);
     }
 }

@@ -15,8 +15,8 @@
 //!   across, L_v ≈ L_u/4, and vertically L_w ≈ z, the height above ground (ESDU 85020 ratios
 //!   in the surface layer; Kaimal & Finnigan 1994 §1.6): updrafts near the ground are small and
 //!   brief, so they shake a falling petal rather than loft it.
-//! Gusts are one process per component, uniform across the plant (a petal is far smaller than
-//! an eddy), scaled with height like the mean wind so that they vanish at the ground.
+//!   Gusts are one process per component, uniform across the plant (a petal is far smaller than
+//!   an eddy), scaled with height like the mean wind so that they vanish at the ground.
 
 use glam::DVec3;
 use rand::SeedableRng;

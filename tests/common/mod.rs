@@ -60,3 +60,34 @@ pub fn validate(files: &[PathBuf]) -> Vec<Report> {
     let stdout = String::from_utf8_lossy(&out.stdout);
     stdout.lines().map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("bad report {l}: {e}"))).collect()
 }
+
+/// Morphed positions of node i's mesh in the mesh's own frame (glTF: base + Σ wₖ·Δₖ).
+pub fn morphed_local(asset: &florigen::gltf_reader::Asset, pose: &florigen::gltf_reader::Pose, i: usize) -> Vec<glam::Vec3> {
+    let prim = &asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[0];
+    let mut p = prim.positions.clone();
+    for (k, (dp, _)) in prim.targets.iter().enumerate() {
+        for (v, d) in p.iter_mut().zip(dp) {
+            *v += *d * pose.weights[i][k];
+        }
+    }
+    p
+}
+
+/// The lowest world-space vertex of each node matching `which` in a clip at time t, with the
+/// node's name.
+pub fn lowest_vertices(
+    asset: &florigen::gltf_reader::Asset,
+    clip: Option<&florigen::gltf_reader::ClipData>,
+    t: f32,
+    which: impl Fn(&str) -> bool,
+) -> Vec<(String, f32)> {
+    let pose = florigen::gltf_reader::Pose::at(asset, clip, t);
+    let world = pose.world(asset);
+    let mut out = Vec::new();
+    for i in (0..asset.nodes.len()).filter(|&i| which(&asset.nodes[i].name)) {
+        for (positions, _) in pose.vertices(asset, &world, i) {
+            out.push((asset.nodes[i].name.clone(), positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min)));
+        }
+    }
+    out
+}
