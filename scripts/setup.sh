@@ -16,7 +16,7 @@ done
 
 missing=()
 command -v blender >/dev/null || missing+=(blender)
-python3 -c 'import numpy' 2>/dev/null || dpkg -s python3-numpy >/dev/null 2>&1 || missing+=(python3-numpy)
+# Blender runs Debian's python3, so numpy must come from Debian too.
 dpkg -s python3-numpy >/dev/null 2>&1 || missing+=(python3-numpy)
 command -v chromium >/dev/null || missing+=(chromium)
 if [ ${#missing[@]} -gt 0 ]; then
