@@ -29,8 +29,11 @@ pub struct ThinPlate {
     /// Normal (pressure) drag coefficient of a plate broadside to the flow; 1.17 for a flat
     /// plate at high Reynolds number (Hoerner 1965), default 1.2.
     pub normal_drag: f64,
-    /// Skin-friction coefficient for flow along the plate; default 0.05 (laminar plate at
-    /// Re ~ 10⁴: 1.33/√Re ≈ 0.013 per side, raised for the petal's roughness and curvature).
+    /// Tangential (edgewise) drag coefficient for flow along the plate; default 0.4, the
+    /// edgewise value A − B of APW's fitted drag C(α) = A − B·cos 2α (A = 1.4, B = 1.0) at
+    /// Re ~ 10³ — skin friction plus the pressure drag of the edges, far above a smooth plate's
+    /// 1.33/√Re. A smooth-plate 0.05 lets a strip glide edgewise until the Munk moment tumbles
+    /// it at any inertia (`examples/strip.rs`).
     pub friction: f64,
     /// Circulation lift coefficient; default 1.0 (APW's translational circulation term fits
     /// C_T ≈ 1.2; thin-airfoil theory gives π·sin 2α at small α, which stalls well below that).
@@ -41,7 +44,7 @@ pub struct ThinPlate {
 
 impl Default for ThinPlate {
     fn default() -> Self {
-        ThinPlate { normal_drag: 1.2, friction: 0.05, lift: 1.0, added_mass: true }
+        ThinPlate { normal_drag: 1.2, friction: 0.4, lift: 1.0, added_mass: true }
     }
 }
 
