@@ -22,7 +22,7 @@ fn main() {
     let k = |a: usize, b: usize| (a * (n + 1) + b) as u32;
     for i in 0..n { for j in 0..n { s.indices.extend_from_slice(&[k(i, j), k(i, j + 1), k(i + 1, j + 1), k(i, j), k(i + 1, j + 1), k(i + 1, j)]); } }
     let shell = RigidShell::new(&s, i_star * AIR_DENSITY * width as f64);
-    let params = StepParams { aero: AeroModel::ThinPlate(ThinPlate { lift, normal_drag: drag, added_mass, friction: args.get(4).copied().unwrap_or(ThinPlate::default().friction) }), ..Default::default() };
+    let params = StepParams { aero: AeroModel::ThinPlate(ThinPlate { lift, normal_drag: drag, added_mass, friction: args.get(4).copied().unwrap_or(ThinPlate::default().friction), rotational_lift: args.get(5).copied().unwrap_or(ThinPlate::default().rotational_lift) }), ..Default::default() };
     let inertia = Inertia::new(&shell, &params.aero);
     let mut st = BodyState { position: DVec3::new(0.0, 50.0, 0.0), orientation: DQuat::from_rotation_z(0.26), velocity: DVec3::ZERO, angular_velocity: DVec3::ZERO };
     let wind = Wind::uniform(DVec3::ZERO);

@@ -145,21 +145,58 @@ fn horizontal_release_in_still_air_does_not_drift_sideways() {
 fn descent_and_flutter(dt: f64) -> (f64, f64) {
     let shell = RigidShell::new(&petal_surface(), 0.08);
     let params = StepParams { dt, ..Default::default() };
-    let start = at_rest(DVec3::new(0.0, 5.0, 0.0), DQuat::from_rotation_z(0.5));
-    let seconds = 2.0;
+    let start = at_rest(DVec3::new(0.0, 10.0, 0.0), DQuat::from_rotation_z(0.5));
+    // Four seconds: the crossing count resolves the frequency to 1/8 Hz.
+    let seconds = 4.0;
     let states = fly(&shell, start, &params, &Wind::uniform(DVec3::ZERO), seconds);
     let every = (0.01 / dt).round() as usize;
     let tilt: Vec<f64> = states.iter().step_by(every).map(|s| (s.orientation * shell.mean_normal).x).collect();
-    ((5.0 - states.last().unwrap().position.y) / seconds, oscillation_hz(&tilt, 0.01))
+    ((10.0 - states.last().unwrap().position.y) / seconds, oscillation_hz(&tilt, 0.01))
 }
 
 #[test]
 fn halving_the_step_changes_descent_and_flutter_by_less_than_five_percent() {
-    let (v2, f2) = descent_and_flutter(2e-3);
-    let (v1, f1) = descent_and_flutter(1e-3);
+    // The default step is 1 ms: against half of it.
+    let (v2, f2) = descent_and_flutter(1e-3);
+    let (v1, f1) = descent_and_flutter(0.5e-3);
     assert!((v2 / v1 - 1.0).abs() < 0.05, "descent {v2} vs {v1}");
     assert!(f1 > 0.5, "it flutters: {f1} Hz");
     assert!((f2 / f1 - 1.0).abs() < 0.05, "flutter {f2} vs {f1} Hz");
+}
+
+/// Unwrapped pitch (rad) of a long strip (span 8× its width) released at 15° in still air, over
+/// six seconds: I* = ρ_s·h/(ρ_f·l) = σ/(ρ·l).
+fn strip_pitch(i_star: f64) -> Vec<f64> {
+    let width = 0.02;
+    let shell = RigidShell::new(&plate(width as f32, 8.0 * width as f32, 8), i_star * AIR_DENSITY * width);
+    let start = at_rest(DVec3::new(0.0, 50.0, 0.0), DQuat::from_rotation_z(0.26));
+    let states = fly(&shell, start, &StepParams::default(), &Wind::uniform(DVec3::ZERO), 6.0);
+    let (mut pitch, mut last, mut turns) = (Vec::new(), 0.0f64, 0.0);
+    for s in states.iter().step_by(5) {
+        let x = s.orientation * DVec3::X;
+        let angle = x.y.atan2(x.x);
+        if angle - last > std::f64::consts::PI {
+            turns -= 1.0;
+        } else if last - angle > std::f64::consts::PI {
+            turns += 1.0;
+        }
+        last = angle;
+        pitch.push(angle + turns * std::f64::consts::TAU);
+    }
+    pitch
+}
+
+#[test]
+fn a_strip_flutters_at_low_inertia_and_tumbles_at_high_inertia() {
+    // Andersen, Pesavento & Wang 2005 (JFM 541): bounded pitch (flutter) at I* ≈ 1.1, full
+    // turns in one direction (tumbling) at high I*. Between about 1.5 and 2.5 this model is
+    // transitional (chaotic), so the tumbling case is taken at I* = 3.
+    let flutter = strip_pitch(1.1);
+    let bound = flutter.iter().map(|p| p.abs()).fold(0.0, f64::max);
+    assert!(bound < std::f64::consts::FRAC_PI_2, "flutter keeps the pitch within ±90°: {bound} rad");
+    let tumble = strip_pitch(3.0);
+    let turned = (tumble.last().unwrap() - tumble[0]).abs();
+    assert!(turned > 4.0 * std::f64::consts::TAU, "tumbling turns over and over: {turned} rad");
 }
 
 #[test]

@@ -110,11 +110,22 @@ pub fn merged_row_indices(res: Resolution) -> Vec<u32> {
     for i in 0..res.nu {
         for j in 0..res.nv {
             let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
-            if i + 1 != res.nu {
-                indices.extend_from_slice(&[a, c, b]);
-            }
-            if i != 0 {
-                indices.extend_from_slice(&[a, d, c]);
+            // Quads split on mirrored diagonals either side of the midrib, so a symmetric blade
+            // gets a symmetric mesh (its physics stays symmetric too).
+            if 2 * j < res.nv {
+                if i + 1 != res.nu {
+                    indices.extend_from_slice(&[a, c, b]);
+                }
+                if i != 0 {
+                    indices.extend_from_slice(&[a, d, c]);
+                }
+            } else {
+                if i + 1 != res.nu {
+                    indices.extend_from_slice(&[b, d, c]);
+                }
+                if i != 0 {
+                    indices.extend_from_slice(&[a, d, b]);
+                }
             }
         }
     }

@@ -40,11 +40,15 @@ pub struct ThinPlate {
     pub lift: f64,
     /// Include added mass along the plate normal (default true).
     pub added_mass: bool,
+    /// Rotational circulation coefficient C_R of APW's Γ_R = ½·C_R·l²·ω: a plate pitching at
+    /// ω_p while moving at u through the air feels ½ρ·C_R·A·l·(ω_p × u), l = 2r the chord of the
+    /// disc of equal area (default π, APW's value). Applied in `step` as an exact rotation of u.
+    pub rotational_lift: f64,
 }
 
 impl Default for ThinPlate {
     fn default() -> Self {
-        ThinPlate { normal_drag: 1.2, friction: 0.4, lift: 1.0, added_mass: true }
+        ThinPlate { normal_drag: 1.2, friction: 0.4, lift: 1.0, added_mass: true, rotational_lift: std::f64::consts::PI }
     }
 }
 
@@ -165,7 +169,7 @@ mod tests {
     #[test]
     fn lift_is_perpendicular_to_the_relative_velocity_and_upwards_for_a_gliding_plate() {
         let shell = square();
-        let model = AeroModel::ThinPlate(ThinPlate { normal_drag: 0.0, friction: 0.0, lift: 1.0, added_mass: false });
+        let model = AeroModel::ThinPlate(ThinPlate { normal_drag: 0.0, friction: 0.0, lift: 1.0, added_mass: false, rotational_lift: 0.0 });
         let v = DVec3::new(1.0, -0.2, 0.0);
         let load = air_load(&model, &shell, DVec3::ZERO, DQuat::IDENTITY, v, DVec3::ZERO, |_| DVec3::ZERO);
         assert!(load.force.dot(v).abs() < 1e-12, "lift does no work");

@@ -125,7 +125,21 @@ pub fn step(
         (DVec3::ZERO, DVec3::ZERO)
     };
     let inv_m = rot * inertia.inv_mass_matrix * rot.transpose();
-    let velocity = state.velocity + inv_m * (load.force + added_force + params.gravity * inertia.mass) * dt;
+    let mut velocity = state.velocity + inv_m * (load.force + added_force + params.gravity * inertia.mass) * dt;
+    // Rotational circulation (APW's C_R term): F = k·(ω_p × u) turns the relative velocity u
+    // about ω_p at the rate k|ω_p|/m without changing its length. Done as that exact rotation:
+    // an explicit step of this stiff, work-free force gains energy and diverged in strong wind.
+    if let AeroModel::ThinPlate(ThinPlate { rotational_lift, .. }) = params.aero {
+        if rotational_lift != 0.0 {
+            let n = q * shell.mean_normal;
+            let pitch = state.angular_velocity - n * n.dot(state.angular_velocity);
+            let rate = 0.5 * AIR_DENSITY * rotational_lift * shell.area * 2.0 * shell.equivalent_radius * pitch.length() / inertia.mass;
+            if rate * dt > 1e-12 {
+                let w = wind.at(state.position, t);
+                velocity = w + DQuat::from_axis_angle(pitch.normalize(), rate * dt) * (velocity - w);
+            }
+        }
+    }
 
     let angular_velocity = if params.lock_rotation {
         DVec3::ZERO
