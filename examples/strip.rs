@@ -1,7 +1,6 @@
 //! Pitch behaviour of a falling strip against Andersen, Pesavento & Wang's regimes:
-//! `cargo run --release --example strip -- I* C_K C_N [added_mass 0/1] [C_F]` prints the pitch range
-//! and the distance fallen. (The model does not yet reproduce their flutter/tumble boundary: see
-//! the README.)
+//! `cargo run --release --example strip -- I* C_K C_N [added_mass 0/1] [C_F] [C_R]` prints the pitch range
+//! and the distance fallen (flutter at I* = 1.1, tumbling at 3; tests/physics.rs checks both).
 use florigen::geometry::Surface;
 use florigen::physics::aero::ThinPlate;
 use florigen::physics::contact::Obstacles;

@@ -8,7 +8,8 @@
 //! - normal pressure drag −½ρ·C_N·A·(n·u)|n·u|·n (a plate's pressure acts along its normal),
 //! - skin friction −½ρ·C_F·A·|u_t|·u_t along the plate,
 //! - circulation (Kutta) lift ½ρ·C_K·A·(n·û)·((n×û)×u), perpendicular to u, ∝ sin 2α,
-//! - added mass along the mean normal (in `step`), which slows the flutter's turns.
+//! - added mass along the mean normal, with its Munk moment, and the rotational circulation
+//!   ½ρ·C_R·A·l·(ω_p × u) of a pitching plate (both applied in `step`).
 //!   Rotation enters through ω×rᵢ, so spinning facets feel drag and lift too (rotational damping
 //!   and the Magnus-like rotational lift of APW).
 //!
