@@ -135,9 +135,11 @@ pub const LIFECYCLE_PAUSE_S: f32 = 0.5;
 /// geometry first (clips name the organs it places and the fall simulates its meshes), then
 /// bloom, the three falls and the lifecycle that strings them together, then the scene that
 /// binds meshes, nodes and clips.
-pub fn plant_scene(name: &str, table: &SpeciesTable, config: &BuildConfig) -> (Scene, Vec<FallReport>, Timings) {
+pub fn plant_scene(name: &str, table: &SpeciesTable, config: &BuildConfig) -> Result<(Scene, Vec<FallReport>, Timings), String> {
     let mut timings = Timings::default();
     let geometry = timings.time("geometry", || plant::grow(table, config.resolution));
+    // Before any animation: a shape below the ground is the table's mistake, not the clip's.
+    check_above_ground(&geometry)?;
     let bloom = timings.time("bloom", || bloom::clip(table));
     let settings = FallSettings::default();
     let falls: Vec<_> = timings.time("fall (3 winds)", || {
@@ -150,7 +152,7 @@ pub fn plant_scene(name: &str, table: &SpeciesTable, config: &BuildConfig) -> (S
     clips.push(lifecycle(table, &bloom, chosen));
     let reports = falls.iter().map(fall::report).collect();
     let scene = timings.time("scene + textures", || scene::compose(name, table, &geometry, clips));
-    (scene, reports, timings)
+    Ok((scene, reports, timings))
 }
 
 /// Bloom, a pause, the fall in the chosen wind (the bloom's weights already end open), then the
@@ -178,9 +180,8 @@ pub fn build_one(table_path: &Path, config: &BuildConfig) -> Result<Built, Build
     let started = Instant::now();
     let name = species_name(table_path);
     let table = species::load(table_path)?;
-    check_above_ground(&table, config.resolution)
-        .map_err(|message| BuildError::Geometry { file: table_path.to_path_buf(), message })?;
-    let (scene, falls, mut timings) = plant_scene(&name, &table, config);
+    let (scene, falls, mut timings) =
+        plant_scene(&name, &table, config).map_err(|message| BuildError::Geometry { file: table_path.to_path_buf(), message })?;
     let output = config.out_dir.join(format!("{name}.glb"));
     let bytes = timings
         .time("glTF writer", || crate::gltf_writer::to_glb(&scene))
@@ -194,9 +195,8 @@ pub fn build_one(table_path: &Path, config: &BuildConfig) -> Result<Built, Build
 }
 
 /// Every key shape of every leaf and petal, in place, must stay above the ground y = 0: a table
-/// can be valid field by field and still bury a drooping leaf.
-pub fn check_above_ground(table: &SpeciesTable, resolution: Resolution) -> Result<(), String> {
-    let geometry = plant::grow(table, resolution);
+/// can be valid field by field and still bury a drooping leaf. The error names the field.
+pub fn check_above_ground(geometry: &plant::PlantGeometry) -> Result<(), String> {
     let tolerance = 1e-4;
     for (k, surface) in geometry.leaves.surfaces.iter().enumerate() {
         for (i, placement) in geometry.leaves.placements.iter().enumerate() {

@@ -270,7 +270,7 @@ fn fall_one(
         com.y - shell.bounding_radius >= 0.0 || shell.vertices.iter().all(|v| (com + world_rotation * *v).y >= -5e-5)
     };
     let keys = reduce(&times, &translations, &rotations, settings.tolerance, above_ground);
-    lift_clear_of_ground(&times, &mut translations, &rotations, &keys, flower, shell);
+    lift_clear_of_ground(&mut translations, &rotations, &keys, flower, shell);
     let air_time = landed_at.unwrap_or(*times.last().unwrap_or(&0.0)).max(1e-9);
     PetalFall {
         node: placement.name.clone(),
@@ -289,7 +289,7 @@ fn fall_one(
 /// Raises kept keys where the interpolation between two of them still dips below the ground
 /// (checked at eighths of each span): by the dip, in world +Y, so the whole span clears it.
 /// Raising only lifts neighbouring spans, so one pass suffices.
-fn lift_clear_of_ground(times: &[f64], translations: &mut [DVec3], rotations: &[DQuat], keys: &[usize], flower: &Placement, shell: &RigidShell) {
+fn lift_clear_of_ground(translations: &mut [DVec3], rotations: &[DQuat], keys: &[usize], flower: &Placement, shell: &RigidShell) {
     let up_local = flower.rotation.inverse() * DVec3::Y;
     let com = shell.centre_of_mass;
     for w in keys.windows(2) {
@@ -308,7 +308,6 @@ fn lift_clear_of_ground(times: &[f64], translations: &mut [DVec3], rotations: &[
             translations[b] += up_local * dip;
         }
     }
-    let _ = times;
 }
 
 /// Frequency of a signal's oscillation about its mean, from its mean crossings, Hz.
