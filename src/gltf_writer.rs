@@ -2,7 +2,7 @@
 //!
 //! Layout: one buffer (the GLB's BIN chunk); one bufferView per accessor or image, each starting
 //! on a 4-byte boundary, tightly packed (no byteStride), with a target only on vertex and index
-//! data. POSITION accessors (base and targets) and animation inputs carry min/max, computed from
+//! data. Identical accessor data is written once and shared. POSITION accessors (base and targets) and animation inputs carry min/max, computed from
 //! the very f32 values written. Morph targets all have POSITION and NORMAL, names go in
 //! `mesh.extras.targetNames`. Output depends only on the scene: the same scene, the same bytes.
 
@@ -11,7 +11,7 @@ use crate::scene::Scene;
 use glam::{Quat, Vec3};
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// Why a scene could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -73,6 +73,18 @@ fn raw(value: &serde_json::Value) -> Option<Box<serde_json::value::RawValue>> {
 struct Writer {
     root: json::Root,
     bin: Vec<u8>,
+    /// Accessors already written, by their exact bytes and layout: identical data (the leaf
+    /// stage meshes share geometry and targets) is stored once and referenced again.
+    written: HashMap<AccessorKey, json::Index<json::Accessor>>,
+}
+
+#[derive(PartialEq, Eq, Hash)]
+struct AccessorKey {
+    bytes: Vec<u8>,
+    component: u32,
+    kind: u32,
+    target: Option<u32>,
+    bounds: bool,
 }
 
 enum Data<'a> {
@@ -128,9 +140,19 @@ impl Writer {
                 (v.iter().flat_map(|x| x.to_le_bytes()).collect(), ComponentType::U32, v.len(), values)
             }
         };
+        let key = AccessorKey {
+            bytes,
+            component: component.as_gl_enum(),
+            kind: width as u32,
+            target: target.map(|t| t as u32),
+            bounds,
+        };
+        if let Some(&index) = self.written.get(&key) {
+            return Ok(index);
+        }
         let (min, max) = if bounds { component_bounds(&values, width) } else { (None, None) };
-        let view = self.view(&bytes, target);
-        Ok(self.root.push(json::Accessor {
+        let view = self.view(&key.bytes, target);
+        let index = self.root.push(json::Accessor {
             buffer_view: Some(view),
             byte_offset: None,
             count: USize64(count as u64),
@@ -143,7 +165,9 @@ impl Writer {
             name: None,
             normalized: false,
             sparse: None,
-        }))
+        });
+        self.written.insert(key, index);
+        Ok(index)
     }
 
     fn vec3s(&mut self, v: &[Vec3], bounds: bool, what: &str) -> Result<json::Index<json::Accessor>, WriteError> {

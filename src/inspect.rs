@@ -8,8 +8,8 @@ use std::fmt::Write;
 
 /// The summary as JSON.
 pub fn summary(asset: &Asset) -> Value {
-    let geometry: usize = asset.meshes.iter().flat_map(|m| &m.primitives).map(|p| p.bytes).sum();
-    let animation: usize = asset.clips.iter().map(|c| c.bytes).sum();
+    let geometry = asset.geometry_bytes;
+    let animation = asset.animation_bytes;
     let images = asset.image_bytes();
     let mut drawn_vertices = 0;
     let mut drawn_triangles = 0;

@@ -38,6 +38,10 @@ pub struct Asset {
     pub file_size: usize,
     /// Bytes of the JSON chunk (whole file for .gltf).
     pub json_size: usize,
+    /// Bytes of the distinct accessors that meshes use (shared data counted once).
+    pub geometry_bytes: usize,
+    /// Bytes of the distinct accessors that animations use.
+    pub animation_bytes: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -72,7 +76,7 @@ pub struct PrimitiveData {
     /// Per target: position and normal deltas (zeros where absent).
     pub targets: Vec<(Vec<Vec3>, Vec<Vec3>)>,
     pub material: Option<usize>,
-    /// Bytes of vertex and index data.
+    /// Bytes of vertex and index data (accessors shared with other primitives included).
     pub bytes: usize,
 }
 
@@ -192,6 +196,7 @@ pub fn load(path: &Path) -> Result<Asset, ReadError> {
             double_sided: m.double_sided(),
         });
     }
+    let mut geometry_accessors = std::collections::BTreeMap::new();
     for mesh in doc.meshes() {
         let mut primitives = Vec::new();
         for prim in mesh.primitives() {
@@ -215,6 +220,14 @@ pub fn load(path: &Path) -> Result<Asset, ReadError> {
                     (p, nrm)
                 })
                 .collect();
+            let used = prim
+                .attributes()
+                .map(|(_, a)| a)
+                .chain(prim.indices())
+                .chain(prim.morph_targets().flat_map(|t| t.positions().into_iter().chain(t.normals())));
+            for a in used {
+                geometry_accessors.insert(a.index(), a.count() * a.size());
+            }
             let bytes = prim.attributes().map(|(_, a)| a.count() * a.size()).sum::<usize>()
                 + prim.indices().map_or(0, |a| a.count() * a.size())
                 + prim.morph_targets().map(|t| {
@@ -241,6 +254,7 @@ pub fn load(path: &Path) -> Result<Asset, ReadError> {
             .unwrap_or_default();
         asset.meshes.push(MeshData { name: mesh.name().unwrap_or("").to_string(), primitives, target_names });
     }
+    asset.geometry_bytes = geometry_accessors.values().sum();
     for skin in doc.skins() {
         let reader = skin.reader(data);
         let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
@@ -270,7 +284,13 @@ pub fn load(path: &Path) -> Result<Asset, ReadError> {
         .default_scene()
         .or_else(|| doc.scenes().next())
         .map_or_else(Vec::new, |s| s.nodes().map(|n| n.index()).collect());
+    let mut animation_accessors = std::collections::BTreeMap::new();
     for anim in doc.animations() {
+        for sampler in anim.samplers() {
+            for a in [sampler.input(), sampler.output()] {
+                animation_accessors.insert(a.index(), a.count() * a.size());
+            }
+        }
         let mut channels = Vec::new();
         let mut bytes = 0;
         for ch in anim.channels() {
@@ -303,6 +323,7 @@ pub fn load(path: &Path) -> Result<Asset, ReadError> {
         }
         asset.clips.push(ClipData { name: anim.name().unwrap_or("").to_string(), channels, bytes });
     }
+    asset.animation_bytes = animation_accessors.values().sum();
     Ok(asset)
 }
 
