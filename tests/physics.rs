@@ -42,6 +42,7 @@ fn petal_surface() -> Surface {
         fold_deg: 0.0,
         tilt_deg: 90.0,
         curl_deg: 15.0,
+        curl_from: 0.0,
     };
     bezier::tessellate(&lamina::control_points(&shape), Resolution { nu: 8, nv: 4 })
 }

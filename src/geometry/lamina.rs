@@ -40,14 +40,25 @@ pub fn outline_area(shape: &LaminaShape) -> f64 {
 
 /// The blade's control points in the organ's local frame (see the module note).
 pub fn control_points(shape: &LaminaShape) -> ControlGrid {
-    bend_grid(&flat_control_points(shape), shape.length_m, shape.tilt_deg, shape.curl_deg)
+    let midrib = Midrib { length: shape.length_m, tilt_deg: shape.tilt_deg, curl_deg: shape.curl_deg, curl_from: shape.curl_from };
+    bend_grid(&flat_control_points(shape), &midrib)
 }
 
-fn bend_grid(flat: &ControlGrid, length: f64, tilt_deg: f64, curl_deg: f64) -> ControlGrid {
+/// The midrib's path: straight for `curl_from`·length from the base at `tilt_deg` from the
+/// axis, then a circular arc turning by `curl_deg` over the rest.
+#[derive(Clone, Copy, Debug)]
+struct Midrib {
+    length: f64,
+    tilt_deg: f64,
+    curl_deg: f64,
+    curl_from: f64,
+}
+
+fn bend_grid(flat: &ControlGrid, midrib: &Midrib) -> ControlGrid {
     let mut grid = [[DVec3::ZERO; 4]; 4];
     for i in 0..4 {
         for j in 0..4 {
-            grid[i][j] = bend(length, tilt_deg, curl_deg, flat[i][j]);
+            grid[i][j] = bend(midrib, flat[i][j]);
         }
     }
     grid
@@ -98,7 +109,13 @@ pub fn senescent_control_points(mature: &LaminaShape, senescence: &Senescence) -
     for p in dry.iter_mut().flatten() {
         p.y -= base;
     }
-    bend_grid(&dry, length, mature.tilt_deg + senescence.droop_deg, mature.curl_deg + senescence.a * senescence.curl_deg)
+    let midrib = Midrib {
+        length,
+        tilt_deg: mature.tilt_deg + senescence.droop_deg,
+        curl_deg: mature.curl_deg + senescence.a * senescence.curl_deg,
+        curl_from: mature.curl_from,
+    };
+    bend_grid(&dry, &midrib)
 }
 
 /// Control points of the unbent blade: x across, y along the midrib, z depth (+ towards the
@@ -129,17 +146,22 @@ pub fn flat_control_points(shape: &LaminaShape) -> ControlGrid {
 }
 
 /// Maps a flat point (x across, y along, z depth) onto the bent blade.
-fn bend(length: f64, tilt_deg: f64, curl_deg: f64, p: DVec3) -> DVec3 {
+fn bend(midrib: &Midrib, p: DVec3) -> DVec3 {
     let (s, across, depth) = (p.y, p.x, p.z);
-    let theta0 = tilt_deg.to_radians();
-    let kappa = curl_deg.to_radians() / length;
-    let theta = theta0 + kappa * s;
-    // Midline point after arc length s, in the XY plane.
-    let (mx, my) = if kappa.abs() < 1e-9 {
-        (s * theta0.sin(), s * theta0.cos())
+    let theta0 = midrib.tilt_deg.to_radians();
+    let straight = midrib.curl_from * midrib.length;
+    let kappa = midrib.curl_deg.to_radians() / (midrib.length - straight);
+    let (sin0, cos0) = theta0.sin_cos();
+    // Straight part, then the arc from where it ends.
+    let run = s.min(straight);
+    let arc = (s - straight).max(0.0);
+    let theta = theta0 + kappa * arc;
+    let (ax, ay) = if kappa.abs() < 1e-9 {
+        (arc * sin0, arc * cos0)
     } else {
-        ((theta0.cos() - theta.cos()) / kappa, (theta.sin() - theta0.sin()) / kappa)
+        ((cos0 - theta.cos()) / kappa, (theta.sin() - sin0) / kappa)
     };
+    let (mx, my) = (run * sin0 + ax, run * cos0 + ay);
     let normal = DVec3::new(-theta.cos(), theta.sin(), 0.0);
     DVec3::new(mx, my, 0.0) + depth * normal + across * DVec3::Z
 }
@@ -159,6 +181,7 @@ mod tests {
             fold_deg: 0.0,
             tilt_deg: 0.0,
             curl_deg: 0.0,
+            curl_from: 0.0,
         }
     }
 
@@ -257,6 +280,23 @@ mod tests {
         assert_eq!(dry[0][0], DVec3::ZERO, "the base stays on the stem");
         let width = |g: &ControlGrid| (bezier::eval(g, 0.5, 1.0) - bezier::eval(g, 0.5, 0.0)).length();
         assert!(width(&dry) < 0.7 * width(&control_points(&s)), "the margins roll in");
+    }
+
+    #[test]
+    fn curl_from_keeps_the_base_straight_then_turns_by_the_whole_curl() {
+        let mut s = shape(0.5);
+        s.tilt_deg = 10.0;
+        s.curl_deg = 90.0;
+        s.curl_from = 0.5;
+        let midrib = Midrib { length: s.length_m, tilt_deg: s.tilt_deg, curl_deg: s.curl_deg, curl_from: s.curl_from };
+        // Half-way up, still on the straight line at 10° from the axis.
+        let mid = bend(&midrib, DVec3::new(0.0, 0.03, 0.0));
+        let dir = DVec3::new(10f64.to_radians().sin(), 10f64.to_radians().cos(), 0.0);
+        assert!((mid - dir * 0.03).length() < 1e-12);
+        // At the tip the normal has turned by the full curl (from 10° to 100°).
+        let depth = bend(&midrib, DVec3::new(0.0, 0.06, 1.0)) - bend(&midrib, DVec3::new(0.0, 0.06, 0.0));
+        let want = DVec3::new(-(100f64.to_radians()).cos(), (100f64.to_radians()).sin(), 0.0);
+        assert!((depth - want).length() < 1e-12, "{depth:?}");
     }
 
     #[test]

@@ -226,6 +226,10 @@ pub struct LaminaShape {
     /// (positive bends outwards/down, negative curls the tip inwards).
     #[serde(default)]
     pub curl_deg: f64,
+    /// Fraction of the length, in [0, 0.9], that stays straight before the curl begins
+    /// (0: the midrib curls evenly from the base; a lily's trumpet is straight, then recurves).
+    #[serde(default)]
+    pub curl_from: f64,
 }
 
 /// The leaves, sharing one blade shape, each placed and scaled on the stem.

@@ -55,6 +55,7 @@ impl Checker {
         self.range(&format!("{path}.fold_deg"), s.fold_deg, 0.0, false, 89.0);
         self.range(&format!("{path}.tilt_deg"), s.tilt_deg, -30.0, false, 180.0);
         self.range(&format!("{path}.curl_deg"), s.curl_deg, -180.0, false, 180.0);
+        self.range(&format!("{path}.curl_from"), s.curl_from, 0.0, false, 0.9);
     }
 }
 
