@@ -164,13 +164,7 @@ fn lifecycle(table: &SpeciesTable, bloom: &Clip, fall_result: &fall::FallResult)
     let (opened, fallen) = (bloom.duration() as f64, falling.duration() as f64);
     let s = &table.leaves.seasons;
     let ageing = s.senescent_s - s.mature_s;
-    let times = SeasonTimes {
-        unfold: 0.0,
-        mature: opened,
-        ageing_start: fallen,
-        senescent: fallen + ageing,
-        stage_starts: [0.0, opened, fallen + 0.35 * ageing, fallen + 0.75 * ageing],
-    };
+    let times = SeasonTimes::with_hold(0.0, opened, fallen, fallen + ageing);
     let leaves = seasons::tracks(table.leaves.items.len(), &times, 0.0);
     Clip { name: "lifecycle".into(), tracks: [bloom.tracks.clone(), falling.tracks, leaves].concat() }
 }

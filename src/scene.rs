@@ -180,8 +180,7 @@ impl Scene {
     fn add_leaves(&mut self, table: &SpeciesTable, set: &OrganSet) -> Vec<usize> {
         let structure = crate::leaves::structure(table.seed);
         let base = &set.surfaces[0];
-        let targets: Vec<MorphTarget> =
-            set.surfaces[1..].iter().zip(&LEAF_KEYS[1..]).map(|(key, name)| MorphTarget::between(name, base, key)).collect();
+        let targets = key_targets(set, &LEAF_KEYS);
         let meshes: Vec<usize> = crate::leaves::STAGES
             .iter()
             .map(|stage| {
@@ -248,11 +247,7 @@ impl Scene {
         extras: impl Fn(usize) -> Option<serde_json::Value>,
     ) -> Vec<usize> {
         let base = &set.surfaces[0];
-        let targets = set.surfaces[1..]
-            .iter()
-            .zip(&key_names[1..])
-            .map(|(key, name)| MorphTarget::between(name, base, key))
-            .collect::<Vec<_>>();
+        let targets = key_targets(set, key_names);
         let target_count = targets.len();
         let mesh = self.add_mesh(mesh_name, base.clone(), targets, material);
         set.placements
@@ -267,6 +262,12 @@ impl Scene {
             })
             .collect()
     }
+}
+
+/// Morph targets of an organ set: each later key shape minus the first, named after its key.
+fn key_targets(set: &OrganSet, key_names: &[&str]) -> Vec<MorphTarget> {
+    let base = &set.surfaces[0];
+    set.surfaces[1..].iter().zip(&key_names[1..]).map(|(key, name)| MorphTarget::between(name, base, key)).collect()
 }
 
 /// Checks that every track names a node of the scene and that weight tracks match their mesh's

@@ -30,8 +30,19 @@ impl SeasonTimes {
     /// Stages: spring until t1, summer for the first 35 % of the ageing, autumn until 75 %,
     /// then senescent.
     pub fn new(unfold: f64, mature: f64, senescent: f64) -> SeasonTimes {
-        let age = senescent - mature;
-        SeasonTimes { unfold, mature, ageing_start: mature, senescent, stage_starts: [0.0, mature, mature + 0.35 * age, mature + 0.75 * age] }
+        SeasonTimes::with_hold(unfold, mature, mature, senescent)
+    }
+
+    /// As `new`, but the leaf stays mature (and summer-green) until `ageing_start`.
+    pub fn with_hold(unfold: f64, mature: f64, ageing_start: f64, senescent: f64) -> SeasonTimes {
+        let age = senescent - ageing_start;
+        SeasonTimes {
+            unfold,
+            mature,
+            ageing_start,
+            senescent,
+            stage_starts: [0.0, mature, ageing_start + 0.35 * age, ageing_start + 0.75 * age],
+        }
     }
 
     pub fn from_table(table: &SpeciesTable) -> SeasonTimes {

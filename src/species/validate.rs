@@ -40,6 +40,16 @@ impl Checker {
         }
     }
 
+    /// Each named time must be later than the one before it, e.g. bud_s < opening_s < bloom_s.
+    fn increasing(&mut self, prefix: &str, times: &[(&str, f64)]) {
+        for pair in times.windows(2) {
+            let ((before, t0), (name, t1)) = (pair[0], pair[1]);
+            if t1 <= t0 {
+                self.fail(format!("{prefix}.{name}"), format!("must be later than {before} {t0} (got {t1})"));
+            }
+        }
+    }
+
     fn colour(&mut self, path: &str, colour: &Colour) {
         if colour.rgb().is_none() {
             self.fail(path, format!("must be a colour \"#rrggbb\" (got {:?})", colour.0));
@@ -99,12 +109,7 @@ pub fn validate(table: &SpeciesTable) -> Vec<TableProblem> {
     c.range("flower.bloom.bud_s", b.bud_s, 0.0, false, 600.0);
     c.range("flower.bloom.opening_s", b.opening_s, 0.0, false, 600.0);
     c.range("flower.bloom.bloom_s", b.bloom_s, 0.0, false, 600.0);
-    if b.opening_s <= b.bud_s {
-        c.fail("flower.bloom.opening_s", format!("must be later than bud_s {} (got {})", b.bud_s, b.opening_s));
-    }
-    if b.bloom_s <= b.opening_s {
-        c.fail("flower.bloom.bloom_s", format!("must be later than opening_s {} (got {})", b.opening_s, b.bloom_s));
-    }
+    c.increasing("flower.bloom", &[("bud_s", b.bud_s), ("opening_s", b.opening_s), ("bloom_s", b.bloom_s)]);
     c.range("flower.bloom.whorl_lag_s", b.whorl_lag_s, 0.0, false, 60.0);
     c.range("flower.bloom.petal_jitter_s", b.petal_jitter_s, 0.0, false, 60.0);
 
@@ -177,12 +182,10 @@ pub fn validate(table: &SpeciesTable) -> Vec<TableProblem> {
     c.range("leaves.senescence.droop_deg", sen.droop_deg, -90.0, false, 90.0);
     let seasons = &leaves.seasons;
     c.range("leaves.seasons.unfold_s", seasons.unfold_s, 0.0, false, 600.0);
-    if seasons.mature_s <= seasons.unfold_s {
-        c.fail("leaves.seasons.mature_s", format!("must be later than unfold_s {} (got {})", seasons.unfold_s, seasons.mature_s));
-    }
-    if seasons.senescent_s <= seasons.mature_s {
-        c.fail("leaves.seasons.senescent_s", format!("must be later than mature_s {} (got {})", seasons.mature_s, seasons.senescent_s));
-    }
+    c.increasing(
+        "leaves.seasons",
+        &[("unfold_s", seasons.unfold_s), ("mature_s", seasons.mature_s), ("senescent_s", seasons.senescent_s)],
+    );
     c.range("leaves.seasons.senescent_s", seasons.senescent_s, 0.0, false, 600.0);
     c.range("leaves.seasons.autumn_red", seasons.autumn_red, 0.0, false, 1.0);
     let fall = &table.fall;
