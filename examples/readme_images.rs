@@ -1,11 +1,15 @@
 //! Renders the pictures in the README from the built files in out/ (run `florigen build` first):
 //! `cargo run --release --example readme_images`. Writes docs/*.png.
 use florigen::gltf_reader;
-use florigen::preview::{clip_bounds, contact_sheet, render, Camera, PreviewOptions};
+use florigen::preview::{contact_sheet, render, view_bounds, Camera, PreviewOptions};
 use image::RgbImage;
 use std::path::Path;
 
 const SPECIES: [&str; 5] = ["tulip", "lily", "gardenia", "lotus", "orchid"];
+
+/// Camera azimuth of each whole-plant picture, degrees from +Z (the side that shows the
+/// habit best: the orchid's two ranks of leaves and its arching spike side-on).
+const PLANT_AZIMUTH_DEG: [f32; 5] = [25.0, 25.0, 25.0, 25.0, 25.0];
 
 fn main() {
     std::fs::create_dir_all("docs").unwrap();
@@ -13,28 +17,44 @@ fn main() {
         width: 300,
         height: 420,
         supersample: 3,
+        face_flower: false,
         ..Default::default()
     };
     let mut plants = RgbImage::new(tile.width * 5, tile.height);
     for (k, name) in SPECIES.iter().enumerate() {
         let asset = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
         let bloom = asset.clip("bloom").unwrap();
-        let (min, max) = clip_bounds(&asset, Some(bloom), 2, None);
-        let img = render(
-            &asset,
-            Some(bloom),
-            bloom.duration(),
-            &Camera::framing(min, max, &tile),
-            &tile,
-        );
-        image::imageops::replace(&mut plants, &img, (k as u32 * tile.width) as i64, 0);
+        // The whole plant as it stands at the end of the bloom in `lifecycle`: every flower
+        // that opens is open and the leaves are mature (in `bloom` they keep their young
+        // default pose).
+        let lifecycle = asset.clip("lifecycle").unwrap();
+        let t = bloom.duration();
+        let whole = |opts: &PreviewOptions| {
+            let (min, max) = view_bounds(&asset, Some(lifecycle), &[t], None);
+            render(&asset, Some(lifecycle), t, &Camera::framing(min, max, opts), opts)
+        };
+        let opts = PreviewOptions {
+            azimuth_deg: PLANT_AZIMUTH_DEG[k],
+            ..tile
+        };
+        image::imageops::replace(&mut plants, &whole(&opts), (k as u32 * tile.width) as i64, 0);
+        let single = PreviewOptions {
+            width: 480,
+            height: 600,
+            ..opts
+        };
+        whole(&single)
+            .save(format!("docs/plant-{name}.png"))
+            .unwrap();
         let strip = PreviewOptions {
             width: 200,
             height: 200,
             supersample: 3,
             ..Default::default()
         };
-        contact_sheet(&asset, Some(bloom), 6, 6, asset.node("flower"), &strip)
+        // One flower's opening: the only one, or of several the first to open.
+        let flower = asset.node("flower").or_else(|| asset.node("flower.0"));
+        contact_sheet(&asset, Some(bloom), 6, 6, flower, &strip)
             .save(format!("docs/bloom-{name}.png"))
             .unwrap();
     }
