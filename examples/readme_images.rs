@@ -11,6 +11,10 @@ const SPECIES: [&str; 5] = ["tulip", "lily", "gardenia", "lotus", "orchid"];
 /// habit best: the orchid's two ranks of leaves and its arching spike side-on).
 const PLANT_AZIMUTH_DEG: [f32; 5] = [25.0, 25.0, 25.0, 25.0, 25.0];
 
+/// The species whose table stands the plant in water (`"ground": "water"`): the pond surface is
+/// drawn at y = 0.
+const STANDS_IN_WATER: [&str; 1] = ["lotus"];
+
 fn main() {
     std::fs::create_dir_all("docs").unwrap();
     let tile = PreviewOptions {
@@ -31,13 +35,25 @@ fn main() {
         let t = bloom.duration();
         let whole = |opts: &PreviewOptions| {
             let (min, max) = view_bounds(&asset, Some(lifecycle), &[t], None);
-            render(&asset, Some(lifecycle), t, &Camera::framing(min, max, opts), opts)
+            render(
+                &asset,
+                Some(lifecycle),
+                t,
+                &Camera::framing(min, max, opts),
+                opts,
+            )
         };
         let opts = PreviewOptions {
             azimuth_deg: PLANT_AZIMUTH_DEG[k],
+            water: STANDS_IN_WATER.contains(name),
             ..tile
         };
-        image::imageops::replace(&mut plants, &whole(&opts), (k as u32 * tile.width) as i64, 0);
+        image::imageops::replace(
+            &mut plants,
+            &whole(&opts),
+            (k as u32 * tile.width) as i64,
+            0,
+        );
         let single = PreviewOptions {
             width: 480,
             height: 600,

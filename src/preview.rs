@@ -5,7 +5,7 @@
 //! Pinhole camera framed on the pose's bounding sphere; depth-buffered triangles with
 //! perspective-correct texture coordinates and normals; bilinear sRGB textures; Lambert sun plus
 //! sky ambient; double-sided (back faces shade with the flipped normal); a checkered ground at
-//! y = 0; 3×3 supersampling for anti-aliasing.
+//! y = 0 (or still water, for a plant that stands in it); 3×3 supersampling for anti-aliasing.
 
 use crate::gltf_reader::{Asset, ClipData, Path_, Pose, ReadError};
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -27,6 +27,9 @@ pub struct PreviewOptions {
     /// Measure the azimuth from the flower's facing when the flower looks sideways (a moth
     /// orchid or a lily seen from the front, not side-on).
     pub face_flower: bool,
+    /// Draw the plane y = 0 as still water (a lotus pond: the table's `ground` is water)
+    /// instead of the checkered soil.
+    pub water: bool,
 }
 
 impl Default for PreviewOptions {
@@ -38,6 +41,7 @@ impl Default for PreviewOptions {
             azimuth_deg: 25.0,
             elevation_deg: 18.0,
             face_flower: true,
+            water: false,
         }
     }
 }
@@ -348,6 +352,8 @@ struct ShadeContext<'a> {
     eye: Vec3,
     /// Edge of a ground checker cell, m.
     cell: f32,
+    /// The ground is still water, not checkered soil.
+    water: bool,
 }
 
 /// The supersampled colour and depth (1/w, larger is nearer) buffers.
@@ -399,6 +405,7 @@ pub fn render(
         eye: camera.eye,
         // Checker cells scale with the view so they neither vanish nor shimmer.
         cell: (reach * 0.06).max(0.02),
+        water: opts.water,
     };
     // A library caller's size is bounded like the CLI's: no edge beyond MAX_SUPERSAMPLED_EDGE.
     let (width, height) = (
@@ -559,6 +566,7 @@ fn normal_map_images(asset: &Asset) -> Vec<Option<LinearTexture>> {
 /// Linear base colour: the ground's checker, or the material's factor times its texture.
 fn albedo(material: Shading, world: Vec3, uv: Vec2, ctx: &ShadeContext) -> Vec3 {
     match material {
+        Shading::Ground if ctx.water => water_colour(world, ctx.eye),
         Shading::Ground => {
             let index = ((world.x / ctx.cell).floor() + (world.z / ctx.cell).floor()) as i64;
             if index.rem_euclid(2) == 0 {
@@ -580,6 +588,19 @@ fn albedo(material: Shading, world: Vec3, uv: Vec2, ctx: &ShadeContext) -> Vec3 
             }
         }
     }
+}
+
+/// Deep colour of still water seen from straight above (linear), and the sky it mirrors at a
+/// grazing view (a visual choice, not a measurement).
+const WATER_DEEP: Vec3 = Vec3::new(0.055, 0.10, 0.11);
+const WATER_SKY: Vec3 = Vec3::new(0.36, 0.46, 0.56);
+
+/// Still water at a point of y = 0 seen from `eye`: the deep colour, mirroring more of the sky
+/// towards grazing views by Schlick's Fresnel term for water (normal reflectance 0.02).
+fn water_colour(world: Vec3, eye: Vec3) -> Vec3 {
+    let cos = (eye - world).normalize_or(Vec3::Y).y.clamp(0.0, 1.0);
+    let fresnel = 0.02 + 0.98 * (1.0 - cos).powi(5);
+    WATER_DEEP.lerp(WATER_SKY, fresnel)
 }
 
 fn edge(a: Vec3, b: Vec3, p: Vec3) -> f32 {
@@ -1052,6 +1073,7 @@ mod shading_tests {
             normal_maps: normal_map_images(asset),
             eye,
             cell: 1.0,
+            water: false,
         }
     }
 
@@ -1109,5 +1131,27 @@ mod shading_tests {
             shade(&triangle(Vec3::Y), weights, &context(&asset, front)).x
         };
         assert!(lit(0.4) < lit(0.0));
+    }
+
+    #[test]
+    fn water_mirrors_the_sky_towards_grazing_views_by_fresnel() {
+        let point = Vec3::new(0.2, 0.0, -0.1);
+        // Straight down: Schlick's reflectance is water's 0.02 at normal incidence.
+        let above = water_colour(point, point + Vec3::Y * 3.0);
+        let expected = WATER_DEEP.lerp(WATER_SKY, 0.02);
+        assert!((above - expected).length() < 1e-6, "{above} vs {expected}");
+        // 5 degrees above the horizon: 1 − cos 85° = 0.913, so 0.02 + 0.98·0.913⁵ = 0.65.
+        let low = 5f32.to_radians();
+        let grazing = water_colour(point, point + Vec3::new(low.cos(), low.sin(), 0.0) * 3.0);
+        let f = 0.02 + 0.98 * (1.0 - (85f32).to_radians().cos()).powi(5);
+        assert!((f - 0.65).abs() < 0.01, "{f}");
+        assert!((grazing - WATER_DEEP.lerp(WATER_SKY, f)).length() < 1e-5);
+        // The soil keeps its checker when water is not asked for; water replaces it.
+        let asset = asset(None, 0.0);
+        let mut ctx = context(&asset, point + Vec3::Y * 3.0);
+        let soil = albedo(Shading::Ground, point, Vec2::ZERO, &ctx);
+        ctx.water = true;
+        let pond = albedo(Shading::Ground, point, Vec2::ZERO, &ctx);
+        assert!((pond - above).length() < 1e-6 && (soil - pond).length() > 0.1);
     }
 }
