@@ -7,9 +7,13 @@ use std::path::Path;
 
 const SPECIES: [&str; 5] = ["tulip", "lily", "gardenia", "lotus", "orchid"];
 
-/// Camera azimuth of each whole-plant picture, degrees from +Z (the side that shows the
-/// habit best: the orchid's two ranks of leaves and its arching spike side-on).
+/// Camera azimuth of each whole-plant picture, degrees from +Z (the orchid's flowers face +Z).
 const PLANT_AZIMUTH_DEG: [f32; 5] = [25.0, 25.0, 25.0, 25.0, 25.0];
+
+/// When each whole-plant picture is taken in `lifecycle`, as a fraction of the bloom clip's
+/// length: at its end every flower that opens is open and the leaves are mature; the gardenia a
+/// little earlier, its three flowers at three stages (open, opening, bud).
+const PLANT_TIME_OF_BLOOM: [f32; 5] = [1.0, 1.0, 0.65, 1.0, 1.0];
 
 /// The species whose table stands the plant in water (`"ground": "water"`): the pond surface is
 /// drawn at y = 0.
@@ -28,11 +32,10 @@ fn main() {
     for (k, name) in SPECIES.iter().enumerate() {
         let asset = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
         let bloom = asset.clip("bloom").unwrap();
-        // The whole plant as it stands at the end of the bloom in `lifecycle`: every flower
-        // that opens is open and the leaves are mature (in `bloom` they keep their young
+        // The whole plant as it stands in `lifecycle` (in `bloom` the leaves keep their young
         // default pose).
         let lifecycle = asset.clip("lifecycle").unwrap();
-        let t = bloom.duration();
+        let t = bloom.duration() * PLANT_TIME_OF_BLOOM[k];
         let whole = |opts: &PreviewOptions| {
             let (min, max) = view_bounds(&asset, Some(lifecycle), &[t], None);
             render(
