@@ -1,5 +1,8 @@
 //! Renders the pictures in the README from the built files in out/ (run `florigen build` first):
-//! `cargo run --release --example readme_images`. Writes docs/*.png.
+//! `cargo run --release --example readme_images`. Writes docs/*.png. The whole-plant pictures of
+//! the species with several flowers come from their tables in species/whole-plant/, built with
+//! `florigen build species/whole-plant/*.json -o out/whole-plant` (not bundled yet: see the
+//! README's "The five plants").
 use florigen::gltf_reader;
 use florigen::preview::{contact_sheet, render, view_bounds, Camera, PreviewOptions};
 use image::RgbImage;
@@ -19,6 +22,9 @@ const PLANT_TIME_OF_BLOOM: [f32; 5] = [1.0, 1.0, 0.65, 1.0, 1.0];
 /// drawn at y = 0.
 const STANDS_IN_WATER: [&str; 1] = ["lotus"];
 
+/// The species whose whole-plant picture is drawn from out/whole-plant/<species>.glb.
+const WHOLE_PLANT_TABLES: [&str; 3] = ["lily", "gardenia", "orchid"];
+
 fn main() {
     std::fs::create_dir_all("docs").unwrap();
     let tile = PreviewOptions {
@@ -30,7 +36,12 @@ fn main() {
     };
     let mut plants = RgbImage::new(tile.width * 5, tile.height);
     for (k, name) in SPECIES.iter().enumerate() {
-        let asset = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
+        let bundled = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
+        let asset = if WHOLE_PLANT_TABLES.contains(name) {
+            gltf_reader::load(Path::new(&format!("out/whole-plant/{name}.glb"))).unwrap()
+        } else {
+            bundled.clone()
+        };
         let bloom = asset.clip("bloom").unwrap();
         // The whole plant as it stands in `lifecycle` (in `bloom` the leaves keep their young
         // default pose).
@@ -72,8 +83,8 @@ fn main() {
             ..Default::default()
         };
         // One flower's opening: the only one, or of several the first to open.
-        let flower = asset.node("flower").or_else(|| asset.node("flower.0"));
-        contact_sheet(&asset, Some(bloom), 6, 6, flower, &strip)
+        let flower = bundled.node("flower").or_else(|| bundled.node("flower.0"));
+        contact_sheet(&bundled, bundled.clip("bloom"), 6, 6, flower, &strip)
             .save(format!("docs/bloom-{name}.png"))
             .unwrap();
     }
