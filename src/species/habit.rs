@@ -315,7 +315,7 @@ pub struct FlowerPlan {
 impl SpeciesTable {
     /// The main stem's inflorescence (default: one terminal flower).
     pub fn inflorescence(&self) -> Inflorescence {
-        self.habit.flowers.clone().unwrap_or_else(|| Inflorescence {
+        self.habit.flowers.clone().unwrap_or(Inflorescence {
             kind: FlowerKind::Terminal,
             count: 1,
             from: 0.6,
@@ -548,6 +548,11 @@ pub(super) fn validate(c: &mut Checker, table: &SpeciesTable) {
     }
 }
 
+/// A length for a message, to the micrometre (0.05, not 0.04999999999999999).
+fn rounded(metres: f64) -> f64 {
+    (metres * 1e6).round() / 1e6
+}
+
 /// The main stem's axis, if its segments are usable (their own checks report otherwise).
 fn stem_shape(table: &SpeciesTable) -> Option<crate::geometry::stem::StemAxis> {
     let segments = &table.stem.segments;
@@ -628,7 +633,7 @@ fn arrangement(c: &mut Checker, p: &str, a: &LeafArrangement, axis_length: Optio
         ),
     }
     let phyllo = a.resolved();
-    if a.count % phyllo.per_node != 0 {
+    if !a.count.is_multiple_of(phyllo.per_node) {
         c.fail(
             field("count"),
             format!(
@@ -662,7 +667,7 @@ fn arrangement(c: &mut Checker, p: &str, a: &LeafArrangement, axis_length: Optio
                 format!(
                     "{} nodes do not fit between from_m and to_m ({} m) at least {MIN_INTERNODE_M} m apart: at most {} leaves (lengthen the span or place fewer)",
                     phyllo.nodes,
-                    compact(span),
+                    compact(rounded(span)),
                     fit * phyllo.per_node
                 ),
             );
@@ -733,12 +738,12 @@ fn inflorescence(
     }
     if let (Some(length), true) = (stem_length, laterals > 1) {
         let spacing = (f.to - f.from) * length / (laterals - 1) as f64;
-        if spacing.is_finite() && spacing >= 0.0 && spacing < MIN_INTERNODE_M {
+        if (0.0..MIN_INTERNODE_M).contains(&spacing) {
             c.fail(
                 format!("{p}.count"),
                 format!(
                     "{laterals} lateral flowers do not fit between from and to ({} m of stem) at least {MIN_INTERNODE_M} m apart",
-                    compact((f.to - f.from) * length)
+                    compact(rounded((f.to - f.from) * length))
                 ),
             );
         }
