@@ -2,7 +2,7 @@
 //! the file holds at a clip and time, through the reader and clip sampler, so a preview shows the
 //! file, not the model that made it.
 //!
-//! Pinhole camera framed on the pose's bounding sphere; depth-buffered triangles with
+//! Pinhole camera fitted to the pose's vertices; depth-buffered triangles with
 //! perspective-correct texture coordinates and normals; bilinear sRGB textures; Lambert sun plus
 //! sky ambient; double-sided (back faces shade with the flipped normal); a checkered ground at
 //! y = 0 (or still water, for a plant that stands in it); 3×3 supersampling for anti-aliasing.
@@ -140,6 +140,35 @@ impl Camera {
         }
     }
 
+    /// Looks at a set of points from the options' azimuth and elevation and stands just far
+    /// enough back that every point is in the picture, aimed so that they sit centred in it.
+    /// Tighter than [`Camera::framing`] of their box: a plant fills its box only near its axis,
+    /// and the box's corners nearest the camera (a lotus's leaves and the petals' path downwind
+    /// make it wide and deep) push the camera back further than anything drawn needs.
+    pub fn fitting(points: &[Vec3], opts: &PreviewOptions) -> Camera {
+        let mut bounds = Bounds::EMPTY;
+        points.iter().for_each(|&p| bounds.add(p));
+        if bounds.is_empty() {
+            return Camera::framing(Vec3::ZERO, Vec3::ZERO, opts);
+        }
+        let view = ViewBasis::new(opts);
+        let centre = (bounds.min + bounds.max) * 0.5;
+        let first = view.distance(centre, points);
+        // Re-aim at the middle of the points' extent on screen, then step back to fit again.
+        let target = centre + view.screen_offset(centre, first, points);
+        let second = view.distance(target, points);
+        let (target, distance) = if second <= first {
+            (target, second)
+        } else {
+            (centre, first)
+        };
+        Camera {
+            eye: target + view.back * distance,
+            target,
+            fov_y_deg: view.fov_y_deg,
+        }
+    }
+
     fn view_projection(&self, aspect: f32) -> Mat4 {
         let view = Mat4::look_at_rh(self.eye, self.target, Vec3::Y);
         let distance = (self.eye - self.target).length();
@@ -149,6 +178,78 @@ impl Camera {
             distance * 0.01,
             distance * 10.0,
         ) * view
+    }
+}
+
+/// The camera's directions for an azimuth and elevation, and its field of view.
+struct ViewBasis {
+    back: Vec3,
+    right: Vec3,
+    up: Vec3,
+    fov_y_deg: f32,
+    tan_x: f32,
+    tan_y: f32,
+}
+
+/// Extra distance beyond the tightest fit, as a factor (a margin round the picture's edge).
+const FIT_MARGIN: f32 = 1.08;
+/// Smallest half-extent a fitted view covers, m (a point alone still gets a picture).
+const MIN_HALF_VIEW_M: f32 = 5e-4;
+
+impl ViewBasis {
+    fn new(opts: &PreviewOptions) -> ViewBasis {
+        let fov_y_deg = 30.0f32;
+        let aspect = opts.width.max(1) as f32 / opts.height.max(1) as f32;
+        let tan_y = (fov_y_deg.to_radians() * 0.5).tan();
+        let (az, el) = (
+            opts.azimuth_deg.to_radians(),
+            opts.elevation_deg.to_radians(),
+        );
+        let back = Vec3::new(az.sin() * el.cos(), el.sin(), az.cos() * el.cos());
+        let right = Vec3::Y.cross(back).normalize_or(Vec3::X);
+        ViewBasis {
+            back,
+            right,
+            up: back.cross(right),
+            fov_y_deg,
+            tan_x: tan_y * aspect,
+            tan_y,
+        }
+    }
+
+    /// Distance from `target` back along the view at which every point is in the picture
+    /// (a point at depth z towards the camera, offsets x and y, is in view from d when
+    /// |x| ≤ tan_x·(d − z) and |y| ≤ tan_y·(d − z)), with the margin.
+    fn distance(&self, target: Vec3, points: &[Vec3]) -> f32 {
+        let floor = MIN_HALF_VIEW_M / self.tan_y;
+        let d = points.iter().fold(floor, |d, &p| {
+            let c = p - target;
+            let across =
+                (c.dot(self.right).abs() / self.tan_x).max(c.dot(self.up).abs() / self.tan_y);
+            d.max(c.dot(self.back) + across.max(floor))
+        });
+        d * FIT_MARGIN
+    }
+
+    /// How far to move the target (in its own plane) so that the points seen from `distance`
+    /// back sit centred in the picture.
+    fn screen_offset(&self, target: Vec3, distance: f32, points: &[Vec3]) -> Vec3 {
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        for &p in points {
+            let c = p - target;
+            let depth = (distance - c.dot(self.back)).max(1e-6);
+            let s = Vec2::new(
+                c.dot(self.right) / (self.tan_x * depth),
+                c.dot(self.up) / (self.tan_y * depth),
+            );
+            lo = lo.min(s);
+            hi = hi.max(s);
+        }
+        let mid = (lo + hi) * 0.5;
+        if !mid.is_finite() {
+            return Vec3::ZERO;
+        }
+        (self.right * mid.x * self.tan_x + self.up * mid.y * self.tan_y) * distance
     }
 }
 
@@ -282,31 +383,54 @@ pub fn clip_bounds(
 /// What the camera frames at these times of a clip: the focus subtree (or the whole asset),
 /// but where the clip flies organs away (translates them), only as far as [`PATH_MARGIN`]
 /// beyond the nodes it leaves in place, the plant. A focus that only flies (one falling
-/// petal) is followed wherever it goes.
+/// petal) is followed wherever it goes. The box of [`view_points`].
 pub fn view_bounds(
     asset: &Asset,
     clip: Option<&ClipData>,
     times: &[f32],
     focus: Option<usize>,
 ) -> (Vec3, Vec3) {
-    let nodes = framed_nodes(asset, focus);
-    let everything = Bounds::of_nodes(asset, clip, times, &nodes);
-    let moved = moved_nodes(asset, clip);
-    let staying: Vec<usize> = nodes.iter().copied().filter(|&i| !moved[i]).collect();
-    let plant = Bounds::of_nodes(asset, clip, times, &staying);
-    let view = if plant.is_empty() {
-        everything
-    } else {
-        let reach = Vec3::splat((plant.max - plant.min).max_element() * PATH_MARGIN);
-        Bounds {
-            min: everything.min.max(plant.min - reach),
-            max: everything.max.min(plant.max + reach),
-        }
-    };
+    let mut view = Bounds::EMPTY;
+    view_points(asset, clip, times, focus)
+        .iter()
+        .for_each(|&p| view.add(p));
     if view.is_empty() {
         return (Vec3::ZERO, Vec3::ZERO);
     }
     (view.min, view.max)
+}
+
+/// Every vertex the camera frames at these times of a clip (see [`view_bounds`]), those of
+/// organs flown further than [`PATH_MARGIN`] beyond the plant drawn in to that margin: what
+/// [`Camera::fitting`] fits.
+pub fn view_points(
+    asset: &Asset,
+    clip: Option<&ClipData>,
+    times: &[f32],
+    focus: Option<usize>,
+) -> Vec<Vec3> {
+    let nodes = framed_nodes(asset, focus);
+    let moved = moved_nodes(asset, clip);
+    let mut points = Vec::new();
+    let mut plant = Bounds::EMPTY;
+    for &t in times {
+        let pose = Pose::at(asset, clip, t);
+        let world = pose.world(asset);
+        for &i in &nodes {
+            for (positions, _) in pose.vertices(asset, &world, i) {
+                if !moved[i] {
+                    positions.iter().for_each(|&p| plant.add(p));
+                }
+                points.extend(positions);
+            }
+        }
+    }
+    if !plant.is_empty() {
+        let reach = Vec3::splat((plant.max - plant.min).max_element() * PATH_MARGIN);
+        let (lo, hi) = (plant.min - reach, plant.max + reach);
+        points.iter_mut().for_each(|p| *p = p.clamp(lo, hi));
+    }
+    points
 }
 
 /// The nodes framed: the focus subtree, or every node.
@@ -719,7 +843,7 @@ fn lin(c: u8) -> f32 {
 }
 
 /// `frames` frames evenly spread over a clip, tiled `columns` wide, one camera for all (framed
-/// by [`view_bounds`] over the clip, from the [`aimed`] direction), each labelled with its time.
+/// on [`view_points`] over the clip, from the [`aimed`] direction), each labelled with its time.
 pub fn contact_sheet(
     asset: &Asset,
     clip: Option<&ClipData>,
@@ -740,8 +864,8 @@ pub fn contact_sheet(
         opts.width = (opts.width / 2).max(1);
         opts.height = (opts.height / 2).max(1);
     }
-    let (min, max) = view_bounds(asset, clip, &spread_times(clip, SHEET_BOUND_SAMPLES), focus);
-    let camera = Camera::framing(min, max, &opts);
+    let points = view_points(asset, clip, &spread_times(clip, SHEET_BOUND_SAMPLES), focus);
+    let camera = Camera::fitting(&points, &opts);
     let times = spread_times(clip, frames);
     let mut sheet = RgbImage::new(opts.width * columns as u32, opts.height * rows as u32);
     for (k, &t) in times.iter().cycle().take(frames).enumerate() {
@@ -765,8 +889,8 @@ pub fn single_frame(
     opts: &PreviewOptions,
 ) -> RgbImage {
     let opts = aimed(asset, opts);
-    let (min, max) = view_bounds(asset, clip, &[t], focus);
-    render(asset, clip, t, &Camera::framing(min, max, &opts), &opts)
+    let points = view_points(asset, clip, &[t], focus);
+    render(asset, clip, t, &Camera::fitting(&points, &opts), &opts)
 }
 
 /// Draws a short label ("0123456789.s-" only) in the top-left corner with a 3×5 pixel font.

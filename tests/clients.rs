@@ -79,12 +79,58 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
                 clip.name
             );
         }
-        // Blender 3.4 bakes KHR_materials_specular into an image of its own, "Specular Tint".
-        let images = r["images"].as_array().unwrap();
-        let imported = images.iter().filter(|i| *i != "Specular Tint").count();
-        assert_eq!(imported, asset.images.len(), "{name}: textures {images:?}");
+        blender_imported_the_images(name, &asset, &r["images"]);
         blender_applied_the_materials(name, &r["materials"]);
     }
+}
+
+/// Blender imports every image the file holds, by its name, and no other image but those its
+/// KHR_materials_specular conversion bakes: Blender 3.4 turns a material's specular colour
+/// over a texture into images of its own, "Specular" and "Specular Tint" (numbered `.001`, …
+/// when several materials need one; none when the result is uniform), so at most two per
+/// material that has the extension and a texture.
+fn blender_imported_the_images(name: &str, asset: &gltf_reader::Asset, reported: &Value) {
+    use std::collections::BTreeSet;
+    let blender: BTreeSet<&str> = reported
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    let file: BTreeSet<&str> = asset.image_names.iter().map(String::as_str).collect();
+    assert_eq!(file.len(), asset.images.len(), "{name}: images named apart");
+    assert!(!file.contains(""), "{name}: an unnamed image");
+    let missing: Vec<_> = file.difference(&blender).collect();
+    assert!(
+        missing.is_empty(),
+        "{name}: Blender lacks images {missing:?}"
+    );
+    let baked: Vec<&str> = blender.difference(&file).copied().collect();
+    let is_bake = |image: &str| {
+        let stem = image.split_once('.').map_or(image, |(s, n)| {
+            if n.len() == 3 && n.bytes().all(|b| b.is_ascii_digit()) {
+                s
+            } else {
+                image
+            }
+        });
+        stem == "Specular" || stem == "Specular Tint"
+    };
+    for image in &baked {
+        assert!(
+            is_bake(image),
+            "{name}: Blender has an image {image} the file lacks"
+        );
+    }
+    let specular = file_materials(&glb(name))
+        .iter()
+        .filter(|m| m.base_texture && m.extensions.contains_key("KHR_materials_specular"))
+        .count();
+    assert!(
+        baked.len() <= 2 * specular,
+        "{name}: {} baked images {baked:?} for {specular} specular materials",
+        baked.len()
+    );
 }
 
 /// A client's reported number equals the file's, to f32 precision.

@@ -56,11 +56,28 @@ fn lamina() -> impl Strategy<Value = Value> {
         )
 }
 
+/// Up to three leaves, each drawn with its blade's place on the stem: a random blade of any
+/// stance kept at the table's own heights would be judged mostly on where the tulip puts its
+/// basal leaves (4 mm above the soil, where almost any drooping or long blade buries itself),
+/// not on the shape. Heights run over the stem's lower 60 % (0–0.3 m of 0.5 m), from the soil
+/// itself, so the burying refusal stays among the outcomes.
+fn leaf_items() -> impl Strategy<Value = Value> {
+    prop::collection::vec((0.0f64..0.3, 0.0f64..360.0, 0.3f64..1.2), 0..4).prop_map(|items| {
+        let items: Vec<Value> = items
+            .into_iter()
+            .map(|(height, azimuth, scale)| {
+                json!({"attach_height_m": height, "azimuth_deg": azimuth, "scale": scale})
+            })
+            .collect();
+        json!(items)
+    })
+}
+
 /// The tulip with its shapes, counts, timing and mass drawn at random within the ranges.
 fn table() -> impl Strategy<Value = Value> {
     (
         (lamina(), lamina(), lamina(), lamina(), lamina()),
-        (1u32..8, 0usize..4, 0.005f64..0.5, any::<u64>()),
+        (1u32..8, leaf_items(), 0.005f64..0.5, any::<u64>()),
         (0.0f64..5.0, 0.01f64..5.0, 0.01f64..5.0, 0.0f64..1.0),
     )
         .prop_map(
@@ -79,8 +96,7 @@ fn table() -> impl Strategy<Value = Value> {
                 });
                 t["leaves"]["young"] = young;
                 t["leaves"]["mature"] = mature;
-                let items = t["leaves"]["items"].as_array().unwrap().clone();
-                t["leaves"]["items"] = json!(items.into_iter().take(leaves).collect::<Vec<_>>());
+                t["leaves"]["items"] = leaves;
                 t
             },
         )

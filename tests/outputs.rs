@@ -3,6 +3,8 @@
 
 mod common;
 use common::*;
+use florigen::geometry::bezier::Resolution;
+use florigen::geometry::plant;
 use florigen::gltf_reader;
 
 #[test]
@@ -34,36 +36,55 @@ fn gltf_importer_finds_the_contract_nodes_meshes_and_textures() {
         let (doc, buffers, images) =
             gltf::import(glb(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         let names: Vec<&str> = doc.nodes().filter_map(|n| n.name()).collect();
-        let receptacle = table.flower.receptacle_visible.then_some("receptacle");
-        for required in ["stem", "flower", name].into_iter().chain(receptacle) {
+        // The plant as the library resolves its table: leaves listed and arranged, every flower.
+        let plant = plant::grow(&table, Resolution::default());
+        assert!(!plant.flowers.is_empty(), "{name}: no flower");
+        for required in ["stem", name] {
             assert!(names.contains(&required), "{name}: node {required} missing");
         }
         let leaf = |n: &&&str| {
             n.strip_prefix("leaf.")
                 .is_some_and(|i| i.parse::<usize>().is_ok())
         };
-        assert_eq!(
-            names.iter().filter(leaf).count(),
-            table.leaves.items.len(),
-            "{name}: leaves"
-        );
-        for i in 0..table.leaves.items.len() {
+        let leaves = plant.leaves.placements.len();
+        assert!(leaves > 0, "{name}: no leaf resolved");
+        assert_eq!(names.iter().filter(leaf).count(), leaves, "{name}: leaves");
+        let mut checked = 0;
+        for i in 0..leaves {
             for stage in ["spring", "summer", "autumn", "senescent"] {
-                assert!(
-                    names.contains(&format!("leaf.{i}.{stage}").as_str()),
-                    "{name}: leaf.{i}.{stage}"
-                );
+                let stage = florigen::names::leaf_stage(i, stage);
+                assert!(names.contains(&stage.as_str()), "{name}: {stage}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 4 * leaves);
+        for flower in &plant.flowers {
+            let head = flower.frame.name.as_str();
+            assert!(names.contains(&head), "{name}: node {head} missing");
+            if table.flower.receptacle_visible {
+                let receptacle = flower.part_name("receptacle");
+                assert!(names.contains(&receptacle.as_str()), "{name}: {receptacle}");
             }
         }
         for (w, whorl) in table.flower.whorls.iter().enumerate() {
+            // Every flower's petals of this whorl, all sharing one mesh.
+            let prefixes: Vec<String> = plant
+                .flowers
+                .iter()
+                .map(|f| f.part_name(&format!("petal.{w}.")))
+                .collect();
             let petals: Vec<_> = doc
                 .nodes()
                 .filter(|n| {
                     n.name()
-                        .is_some_and(|s| s.starts_with(&format!("petal.{w}.")))
+                        .is_some_and(|s| prefixes.iter().any(|p| s.starts_with(p.as_str())))
                 })
                 .collect();
-            assert_eq!(petals.len(), whorl.count as usize, "{name}: whorl {w}");
+            assert_eq!(
+                petals.len(),
+                whorl.count as usize * plant.flowers.len(),
+                "{name}: whorl {w}"
+            );
             let meshes: std::collections::BTreeSet<_> =
                 petals.iter().map(|p| p.mesh().unwrap().index()).collect();
             assert_eq!(

@@ -165,6 +165,8 @@ pub struct FileMaterial {
     pub name: String,
     pub extensions: serde_json::Map<String, serde_json::Value>,
     pub normal_map: bool,
+    /// Whether its base colour comes from a texture.
+    pub base_texture: bool,
 }
 
 /// The materials of a written file, read from its JSON chunk by the gltf crate.
@@ -182,6 +184,7 @@ pub fn file_materials(path: &Path) -> Vec<FileMaterial> {
                 .map(|e| e.others.clone())
                 .unwrap_or_default(),
             normal_map: m.normal_texture.is_some(),
+            base_texture: m.pbr_metallic_roughness.base_color_texture.is_some(),
         })
         .collect()
 }
