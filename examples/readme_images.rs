@@ -1,10 +1,7 @@
 //! Renders the pictures in the README from the built files in out/ (run `florigen build` first):
-//! `cargo run --release --example readme_images`. Writes docs/*.png. The whole-plant pictures of
-//! the species with several flowers come from their tables in species/whole-plant/, built with
-//! `florigen build species/whole-plant/*.json -o out/whole-plant` (not bundled yet: see the
-//! README's "The five plants").
+//! `cargo run --release --example readme_images`. Writes docs/*.png.
 use florigen::gltf_reader;
-use florigen::preview::{contact_sheet, render, view_bounds, Camera, PreviewOptions};
+use florigen::preview::{contact_sheet, render, view_points, Camera, PreviewOptions};
 use image::RgbImage;
 use std::path::Path;
 
@@ -22,9 +19,6 @@ const PLANT_TIME_OF_BLOOM: [f32; 5] = [1.0, 1.0, 0.65, 1.0, 1.0];
 /// drawn at y = 0.
 const STANDS_IN_WATER: [&str; 1] = ["lotus"];
 
-/// The species whose whole-plant picture is drawn from out/whole-plant/<species>.glb.
-const WHOLE_PLANT_TABLES: [&str; 3] = ["lily", "gardenia", "orchid"];
-
 fn main() {
     std::fs::create_dir_all("docs").unwrap();
     let tile = PreviewOptions {
@@ -36,24 +30,19 @@ fn main() {
     };
     let mut plants = RgbImage::new(tile.width * 5, tile.height);
     for (k, name) in SPECIES.iter().enumerate() {
-        let bundled = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
-        let asset = if WHOLE_PLANT_TABLES.contains(name) {
-            gltf_reader::load(Path::new(&format!("out/whole-plant/{name}.glb"))).unwrap()
-        } else {
-            bundled.clone()
-        };
+        let asset = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
         let bloom = asset.clip("bloom").unwrap();
         // The whole plant as it stands in `lifecycle` (in `bloom` the leaves keep their young
         // default pose).
         let lifecycle = asset.clip("lifecycle").unwrap();
         let t = bloom.duration() * PLANT_TIME_OF_BLOOM[k];
         let whole = |opts: &PreviewOptions| {
-            let (min, max) = view_bounds(&asset, Some(lifecycle), &[t], None);
+            let points = view_points(&asset, Some(lifecycle), &[t], None);
             render(
                 &asset,
                 Some(lifecycle),
                 t,
-                &Camera::framing(min, max, opts),
+                &Camera::fitting(&points, opts),
                 opts,
             )
         };
@@ -83,8 +72,8 @@ fn main() {
             ..Default::default()
         };
         // One flower's opening: the only one, or of several the first to open.
-        let flower = bundled.node("flower").or_else(|| bundled.node("flower.0"));
-        contact_sheet(&bundled, bundled.clip("bloom"), 6, 6, flower, &strip)
+        let flower = asset.node("flower").or_else(|| asset.node("flower.0"));
+        contact_sheet(&asset, asset.clip("bloom"), 6, 6, flower, &strip)
             .save(format!("docs/bloom-{name}.png"))
             .unwrap();
     }

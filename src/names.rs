@@ -63,3 +63,57 @@ pub fn pedicel(flower: Option<usize>) -> String {
 pub fn petiole(i: usize) -> String {
     format!("petiole.{i}")
 }
+
+/// The node name of flower `k` of a plant: `flower` when the plant has one (`single`), else
+/// `flower.<k>`.
+pub fn flower_node(single: bool, k: usize) -> String {
+    if single {
+        FLOWER.to_string()
+    } else {
+        flower(k)
+    }
+}
+
+/// A node name split into the flower it belongs to and its name within that flower:
+/// `flower.2.petal.0.1` → (Some(2), `petal.0.1`); `petal.0.1` → (None, `petal.0.1`), as for
+/// every part of a one-flower plant and every node outside a flower (`leaf.3`, `stem`). The
+/// inverse of [`in_flower`]; a flower's own node, `flower.2`, is (Some(2), ``).
+pub fn flower_part(name: &str) -> (Option<usize>, &str) {
+    let Some(rest) = name.strip_prefix("flower.") else {
+        return (None, name);
+    };
+    let (k, part) = rest.split_once('.').unwrap_or((rest, ""));
+    match k.parse::<usize>() {
+        Ok(k) => (Some(k), part),
+        Err(_) => (None, name),
+    }
+}
+
+/// Whether a node is a petal (of whichever flower): `petal.<w>.<i>` or
+/// `flower.<k>.petal.<w>.<i>`.
+pub fn is_petal(name: &str) -> bool {
+    flower_part(name).1.starts_with("petal.")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flower_part_inverts_in_flower() {
+        for (flower, part) in [
+            (None, "petal.0.1"),
+            (Some(3), "petal.2.0"),
+            (Some(0), "pistil"),
+        ] {
+            assert_eq!(flower_part(&in_flower(flower, part)), (flower, part));
+        }
+        assert_eq!(flower_part("flower.2"), (Some(2), ""));
+        assert_eq!(flower_part("flower"), (None, "flower"));
+        assert_eq!(flower_part("leaf.3"), (None, "leaf.3"));
+        assert!(is_petal("flower.4.petal.1.2") && is_petal("petal.0.0"));
+        assert!(!is_petal("flower.4.stamen.1") && !is_petal("leaf.0"));
+        assert_eq!(flower_node(true, 0), "flower");
+        assert_eq!(flower_node(false, 2), "flower.2");
+    }
+}

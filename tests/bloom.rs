@@ -7,6 +7,7 @@ use florigen::animation::bloom;
 use florigen::geometry::bezier::{self, ControlGrid, Resolution};
 use florigen::geometry::lamina;
 use florigen::gltf_reader::{self, Asset, Pose};
+use florigen::names;
 use glam::DVec3;
 
 /// The paper's eqs. (2)–(4): the control points of a petal at time t.
@@ -24,46 +25,61 @@ fn control_points_at(keys: &[ControlGrid; 3], s: &bloom::PetalSchedule, t: f64) 
 
 #[test]
 fn sampled_bloom_matches_control_point_interpolation_to_10_micrometres() {
-    let res = Resolution::default();
     let mut checked = 0;
     for name in SPECIES {
         let table = florigen::species::load(&table_path(name)).unwrap();
         let asset = gltf_reader::load(&glb(name)).unwrap();
-        let clip = asset.clip("bloom").unwrap();
-        let schedules = bloom::schedules(&table);
-        for (w, whorl) in table.flower.whorls.iter().enumerate() {
-            // The main blade (with its round apex if the whorl has one); tests/organs.rs checks
-            // the lobes carried on it.
-            let keys = [0, 1, 2].map(|k| lamina::blade_patches(whorl, k)[0]);
-            for (i, schedule) in schedules[w].iter().enumerate() {
-                let node = asset.node(&format!("petal.{w}.{i}")).unwrap();
-                for k in 0..=48 {
-                    let t = clip.duration() as f64 * k as f64 / 48.0 + 0.013;
-                    let pose = Pose::at(&asset, Some(clip), t as f32);
-                    let got = morphed_local(&asset, &pose, node);
-                    let grid = control_points_at(&keys, schedule, t);
-                    let mut worst = 0.0f64;
-                    for a in 0..=res.nu {
-                        for b in 0..=res.nv {
-                            let want = bezier::eval(
-                                &grid,
-                                a as f64 / res.nu as f64,
-                                b as f64 / res.nv as f64,
-                            );
-                            let have = got[a * (res.nv + 1) + b].as_dvec3();
-                            worst = worst.max((have - want).length());
-                        }
-                    }
-                    assert!(
-                        worst < 1e-5,
-                        "{name} petal.{w}.{i} at t={t:.3}: off by {worst:e} m"
-                    );
-                    checked += 1;
-                }
-            }
+        // Every flower that opens, each on its own clock.
+        for (prefix, k, offset) in bloom::opening_flowers(&table) {
+            let schedules = bloom::flower_schedules(&table, k, offset);
+            checked += check_flower(&asset, &table, prefix, &schedules, name);
         }
     }
     assert!(checked > 1500, "checked {checked} petal poses");
+}
+
+/// One flower's petals sampled against the interpolation of their control points; returns the
+/// poses checked.
+fn check_flower(
+    asset: &Asset,
+    table: &florigen::species::SpeciesTable,
+    prefix: Option<usize>,
+    schedules: &[Vec<bloom::PetalSchedule>],
+    name: &str,
+) -> usize {
+    let res = Resolution::default();
+    let clip = asset.clip("bloom").unwrap();
+    let mut checked = 0;
+    for (w, whorl) in table.flower.whorls.iter().enumerate() {
+        // The main blade (with its round apex if the whorl has one); tests/organs.rs checks
+        // the lobes carried on it.
+        let keys = [0, 1, 2].map(|k| lamina::blade_patches(whorl, k)[0]);
+        for (i, schedule) in schedules[w].iter().enumerate() {
+            let petal = names::in_flower(prefix, &names::petal(w, i));
+            let node = asset.node(&petal).unwrap();
+            for k in 0..=48 {
+                let t = clip.duration() as f64 * k as f64 / 48.0 + 0.013;
+                let pose = Pose::at(asset, Some(clip), t as f32);
+                let got = morphed_local(asset, &pose, node);
+                let grid = control_points_at(&keys, schedule, t);
+                let mut worst = 0.0f64;
+                for a in 0..=res.nu {
+                    for b in 0..=res.nv {
+                        let want =
+                            bezier::eval(&grid, a as f64 / res.nu as f64, b as f64 / res.nv as f64);
+                        let have = got[a * (res.nv + 1) + b].as_dvec3();
+                        worst = worst.max((have - want).length());
+                    }
+                }
+                assert!(
+                    worst < 1e-5,
+                    "{name} {petal} at t={t:.3}: off by {worst:e} m"
+                );
+                checked += 1;
+            }
+        }
+    }
+    checked
 }
 
 /// Flower-frame position of petal node i's tip (u = 1) and its distance from the flower axis.
@@ -90,30 +106,30 @@ fn outer_whorl_leads_inner_whorl_of_the_same_organ_during_the_opening() {
             if whorls[w].organ != whorls[w - 1].organ {
                 continue;
             }
-            let mean = |whorl: usize, pose: &Pose| {
-                let n = whorls[whorl].count as usize;
-                (0..n)
-                    .map(|i| {
-                        tip_radius(
-                            &asset,
-                            pose,
-                            asset.node(&format!("petal.{whorl}.{i}")).unwrap(),
-                        )
-                    })
-                    .sum::<f64>()
-                    / n as f64
-            };
-            let start = table.flower.bloom.opening_s;
-            for k in 0..=20 {
-                let t = start + (clip.duration() as f64 - start) * k as f64 / 20.0;
-                let pose = Pose::at(&asset, Some(clip), t as f32);
-                let (outer, inner) = (mean(w - 1, &pose), mean(w, &pose));
-                assert!(
-                    outer > inner,
-                    "{name}: whorl {} tips at {outer:.4} m, whorl {w} at {inner:.4} m, t = {t:.2}",
-                    w - 1
-                );
-                compared += 1;
+            // Each flower that opens, from its own opening to the clip's end.
+            for (prefix, _, offset) in bloom::opening_flowers(&table) {
+                let mean = |whorl: usize, pose: &Pose| {
+                    let n = whorls[whorl].count as usize;
+                    (0..n)
+                        .map(|i| {
+                            let petal = names::in_flower(prefix, &names::petal(whorl, i));
+                            tip_radius(&asset, pose, asset.node(&petal).unwrap())
+                        })
+                        .sum::<f64>()
+                        / n as f64
+                };
+                let start = table.flower.bloom.opening_s + offset;
+                for k in 0..=20 {
+                    let t = start + (clip.duration() as f64 - start) * k as f64 / 20.0;
+                    let pose = Pose::at(&asset, Some(clip), t as f32);
+                    let (outer, inner) = (mean(w - 1, &pose), mean(w, &pose));
+                    assert!(
+                        outer > inner,
+                        "{name} {prefix:?}: whorl {} tips at {outer:.4} m, whorl {w} at {inner:.4} m, t = {t:.2}",
+                        w - 1
+                    );
+                    compared += 1;
+                }
             }
         }
     }
@@ -143,11 +159,17 @@ fn open_flower_is_wider_than_the_bud_by_a_species_appropriate_factor() {
     for (name, low, high) in expected {
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let clip = asset.clip("bloom").unwrap();
-        // The flower's radius: the farthest petal point from the flower's axis.
+        // The first flower's radius: the farthest point of its petals from its axis.
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let (first, _, _) = bloom::opening_flowers(&table)[0];
+        let own = |i: &usize| {
+            let (flower, part) = names::flower_part(&asset.nodes[*i].name);
+            flower == first && part.starts_with("petal.")
+        };
         let radius = |t: f32| {
             let pose = Pose::at(&asset, Some(clip), t);
             let mut r = 0.0f64;
-            for i in (0..asset.nodes.len()).filter(|&i| asset.nodes[i].name.starts_with("petal.")) {
+            for i in (0..asset.nodes.len()).filter(own) {
                 let local = glam::Mat4::from_scale_rotation_translation(
                     pose.scale[i],
                     pose.rotation[i],

@@ -372,7 +372,10 @@ fn a_sideways_flower_is_seen_from_the_front() {
     let asset = florigen::gltf_reader::load(&orchid).unwrap();
     // The flower's axis (+Y of its node) in the rest pose, projected on the ground.
     let world = florigen::gltf_reader::Pose::rest(&asset).world(&asset);
-    let axis = world[asset.node("flower").unwrap()].transform_vector3(glam::Vec3::Y);
+    // The first flower to open: the one the preview faces.
+    let table = florigen::species::load(&table_path("orchid")).unwrap();
+    let first = florigen::names::flower_node(table.single_flower(), 0);
+    let axis = world[asset.node(&first).unwrap()].transform_vector3(glam::Vec3::Y);
     let facing_deg = axis.x.atan2(axis.z).to_degrees();
     assert!(
         axis.y < 0.9,
@@ -459,11 +462,15 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
             .map_or(0, |c| c.iter().map(count).sum())
     }
     assert_eq!(count(&roots[0]), json["nodes"].as_u64().unwrap() as usize);
-    let flower = find(&roots[0], "flower").expect("flower in the tree");
-    assert!(
-        find(flower, "petal.2.0").is_some(),
-        "petal.2.0 hangs under flower"
-    );
+    let table = florigen::species::load(&table_path("orchid")).unwrap();
+    let single = table.single_flower();
+    let flowers = table.flower_plans().len();
+    for k in 0..flowers {
+        let head = florigen::names::flower_node(single, k);
+        let petal = florigen::names::in_flower((!single).then_some(k), "petal.2.0");
+        let flower = find(&roots[0], &head).unwrap_or_else(|| panic!("{head} in the tree"));
+        assert!(find(flower, &petal).is_some(), "{petal} hangs under {head}");
+    }
     let leaf = find(&roots[0], "leaf.0.spring").expect("leaf.0.spring in the tree");
     assert!(leaf["mesh"].is_string());
     // Texture names as the text shows them.

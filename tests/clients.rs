@@ -4,6 +4,7 @@
 mod common;
 use common::*;
 use florigen::gltf_reader::{self, Path_, Pose};
+use florigen::names;
 use serde_json::Value;
 use std::process::Command;
 
@@ -57,7 +58,9 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
                 "{name}: Blender has no object {node}"
             );
         }
-        for (obj, data) in objects.iter().filter(|(k, _)| k.starts_with("petal.")) {
+        let petals = objects.iter().filter(|(k, _)| names::is_petal(k));
+        assert!(petals.clone().count() > 0, "{name}: no petal object");
+        for (obj, data) in petals {
             assert_eq!(
                 data["shape_keys"],
                 serde_json::json!(["Basis", "opening", "bloom"]),
@@ -239,14 +242,25 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");
         three_applied_the_materials(name, &r["materials"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();
-        let names: Vec<&str> = r["names"]
+        let three: Vec<&str> = r["names"]
             .as_array()
             .unwrap()
             .iter()
             .filter_map(Value::as_str)
             .collect();
-        for node in ["stem", "flower", "petal.0.0", "leaf.0"] {
-            assert!(names.contains(&node), "{name}: three.js has no {node}");
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let single = table.single_flower();
+        let first = (!single).then_some(0);
+        for node in [
+            names::STEM.to_string(),
+            names::flower_node(single, 0),
+            names::in_flower(first, &names::petal(0, 0)),
+            names::leaf(0),
+        ] {
+            assert!(
+                three.contains(&node.as_str()),
+                "{name}: three.js has no {node}"
+            );
         }
         let morphed = asset
             .nodes
@@ -304,7 +318,7 @@ fn clip_change(asset: &gltf_reader::Asset, clip: &gltf_reader::ClipData) -> [f64
     let ((p0, w0), (p1, w1)) = (at(0.0), at(clip.duration()));
     let mut change = [0.0f64; 3];
     for i in 0..asset.nodes.len() {
-        if asset.nodes[i].name.starts_with("petal.") {
+        if names::is_petal(&asset.nodes[i].name) {
             change[0] = change[0].max(f64::from(w0[i].w_axis.distance(w1[i].w_axis)));
         }
         for (a, b) in p0.weights[i].iter().zip(&p1.weights[i]) {

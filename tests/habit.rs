@@ -7,7 +7,9 @@
 mod common;
 use common::*;
 use florigen::geometry::bezier::Resolution;
-use florigen::geometry::intersect::{leaf_crossings, lowest_point, posed_plant};
+use florigen::geometry::intersect::{
+    self, leaf_crossings, lowest_point, posed_flowers, posed_plant,
+};
 use florigen::geometry::plant::{self, PlantGeometry};
 use florigen::species::{self, SpeciesTable};
 use serde_json::{json, Value};
@@ -20,9 +22,11 @@ fn parsed(value: &Value) -> SpeciesTable {
     species::parse(&serde_json::to_string(value).unwrap()).unwrap_or_else(|p| panic!("{p:?}"))
 }
 
-/// A lily stem with a spiral of 30 leaves and its one terminal flower.
+/// A lily stem with a spiral of 30 leaves and one terminal flower (the bundled lily's raceme
+/// taken away).
 fn spiral_of_30() -> Value {
     let mut t = base("lily");
+    t.as_object_mut().unwrap().remove("habit");
     t["leaves"].as_object_mut().unwrap().remove("items");
     t["leaves"]["arrangement"] = json!({
         "kind": "spiral", "count": 30, "from_m": 0.04, "to_m": 0.5,
@@ -146,6 +150,62 @@ fn no_leaf_passes_through_an_axis_a_leaf_or_a_flower_in_generated_tables() {
         checked += check_plant(label, &geometry);
     }
     assert_eq!(checked, 4 * 15);
+}
+
+/// Every pair of flowers that pass through each other at a check time of the whole plant's
+/// bloom (each flower on its own clock); returns the moments checked.
+fn check_flowers(label: &str, table: &SpeciesTable, geometry: &PlantGeometry) -> usize {
+    let mut checked = 0;
+    for t in intersect::plant_check_times(table, 12) {
+        let pairs = intersect::intersecting_pairs(&posed_flowers(table, geometry, t));
+        assert!(pairs.is_empty(), "{label} at t = {t:.2}: {pairs:?}");
+        checked += 1;
+    }
+    checked
+}
+
+#[test]
+fn no_flower_passes_through_another_at_any_bloom_stage() {
+    let mut plants = 0;
+    let mut checked = 0;
+    let bundled = SPECIES
+        .iter()
+        .map(|name| (name.to_string(), species::load(&table_path(name)).unwrap()));
+    let generated = generated()
+        .into_iter()
+        .map(|(label, value)| (label.to_string(), parsed(&value)));
+    for (label, table) in bundled.chain(generated) {
+        let geometry = plant::grow(&table, Resolution::default());
+        if geometry.flowers.len() < 2 {
+            continue;
+        }
+        plants += 1;
+        let moments = check_flowers(&label, &table, &geometry);
+        // Every flower's key times and 12 samples between.
+        assert!(moments > 12, "{label}: {moments} moments");
+        checked += moments;
+    }
+    // The bundled lily, gardenia and orchid; the generated raceme, shrub and orchid rosette
+    // (on the bundled orchid's spike).
+    assert_eq!(plants, 6, "plants with several flowers");
+    assert!(checked > 6 * 12, "checked {checked} moments");
+}
+
+/// The flower check can fail: flower 1 moved onto flower 0 and turned a little passes through
+/// it.
+#[test]
+fn a_flower_through_another_is_found() {
+    let table = parsed(&raceme_of_12());
+    let mut geometry = plant::grow(&table, Resolution::default());
+    let first = geometry.flowers[0].frame.clone();
+    geometry.flowers[1].frame.translation = first.translation;
+    geometry.flowers[1].frame.rotation = first.rotation * glam::DQuat::from_rotation_y(0.3);
+    let end = *intersect::plant_check_times(&table, 0).last().unwrap();
+    let pairs = intersect::intersecting_pairs(&posed_flowers(&table, &geometry, end));
+    assert!(
+        pairs.contains(&("flower.0".into(), "flower.1".into())),
+        "{pairs:?}"
+    );
 }
 
 /// The crossing test can fail: a leaf turned back across another (an X seen from the side)

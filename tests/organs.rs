@@ -9,11 +9,17 @@ use florigen::geometry::bezier::{self, Resolution};
 use florigen::geometry::tube::{self, TubeResolution};
 use florigen::geometry::{intersect, lamina, organs, plant};
 use florigen::gltf_reader::{self, Asset, Pose};
+use florigen::names;
 use florigen::species::{self, SpeciesTable};
 use glam::{DVec3, Vec3};
 
 fn table(name: &str) -> SpeciesTable {
     species::load(&table_path(name)).unwrap()
+}
+
+/// The first flower to open (None: the plant's only flower), for names of its parts.
+fn first_flower(table: &SpeciesTable) -> Option<usize> {
+    bloom::opening_flowers(table)[0].0
 }
 
 fn parent_of(asset: &Asset, child: usize) -> Option<usize> {
@@ -31,21 +37,30 @@ const ORGANS: [(&str, &[&str], usize); 5] = [
 
 #[test]
 fn every_flower_carries_its_organs_under_the_flower_node() {
-    let mut checked = 0;
+    let (mut checked, mut expected) = (0, 0);
     for (name, organs, stamens) in ORGANS {
         let asset = gltf_reader::load(&glb(name)).unwrap();
-        let flower = asset.node("flower").unwrap();
-        let stamen_names = (0..stamens).map(|i| format!("stamen.{i}"));
-        for organ in organs.iter().map(|s| s.to_string()).chain(stamen_names) {
-            let node = asset
-                .node(&organ)
-                .unwrap_or_else(|| panic!("{name}: no node {organ}"));
-            assert_eq!(parent_of(&asset, node), Some(flower), "{name}: {organ}");
-            checked += 1;
+        // Every flower of the plant, buds included, carries them under its own node.
+        let plant = plant::grow(&table(name), Resolution::default());
+        for f in &plant.flowers {
+            let flower = asset.node(&f.frame.name).unwrap();
+            let stamen_names = (0..stamens).map(|i| format!("stamen.{i}"));
+            for organ in organs.iter().map(|s| s.to_string()).chain(stamen_names) {
+                let organ = f.part_name(&organ);
+                let node = asset
+                    .node(&organ)
+                    .unwrap_or_else(|| panic!("{name}: no node {organ}"));
+                assert_eq!(parent_of(&asset, node), Some(flower), "{name}: {organ}");
+                checked += 1;
+            }
+            let extra = f.part_name(&format!("stamen.{stamens}"));
+            assert!(asset.node(&extra).is_none(), "{name}");
         }
-        assert!(asset.node(&format!("stamen.{stamens}")).is_none(), "{name}");
+        expected += plant.flowers.len() * (organs.len() + stamens);
     }
-    assert_eq!(checked, (1 + 6) + (1 + 6) + (2 + 6) + (1 + 60) + 1);
+    // At least one flower of each: (1 + 6) + (1 + 6) + (2 + 6) + (1 + 60) + 1.
+    assert!(expected >= 90);
+    assert_eq!(checked, expected);
     // No green collar: the tulip's receptacle is hidden.
     let tulip = gltf_reader::load(&glb("tulip")).unwrap();
     assert!(tulip.node("receptacle").is_none());
@@ -85,6 +100,8 @@ fn stalks_and_anthers_morph_exactly_as_their_control_data_interpolate() {
         let table = table(name);
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let clip = asset.clip("bloom").unwrap();
+        // The first flower to open, on the organ schedule of flower 0.
+        let first = first_flower(&table);
         let schedule = bloom::organ_schedule(&table);
         // (node, key tube controls, key tip frames, tip node)
         let mut stalks = Vec::new();
@@ -115,7 +132,8 @@ fn stalks_and_anthers_morph_exactly_as_their_control_data_interpolate() {
         }
         assert!(!stalks.is_empty(), "{name} has a stalk");
         for (node, tubes, frames, tip) in stalks {
-            let (node, tip) = (asset.node(node).unwrap(), asset.node(tip).unwrap());
+            let part = |n: &str| asset.node(&names::in_flower(first, n)).unwrap();
+            let (node, tip) = (part(node), part(tip));
             // The tip organ in its own frame, from the bud (frames are orthonormal at keys).
             let bud = morphed(&asset, &Pose::at(&asset, Some(clip), 0.0), tip);
             let local: Vec<DVec3> = bud
@@ -165,7 +183,8 @@ fn multi_patch_lip_and_round_petals_morph_exactly_patch_by_patch() {
     let mut checked = 0;
     for (w, whorl) in table.flower.whorls.iter().enumerate() {
         let keys = [0, 1, 2].map(|k| lamina::blade_patches(whorl, k));
-        let node = asset.node(&format!("petal.{w}.0")).unwrap();
+        let petal = names::in_flower(first_flower(&table), &names::petal(w, 0));
+        let node = asset.node(&petal).unwrap();
         for k in 0..=24 {
             let t = clip.duration() as f64 * k as f64 / 24.0 + 0.017;
             let pose = Pose::at(&asset, Some(clip), t as f32);
@@ -205,8 +224,9 @@ fn stamens_spread_as_the_flower_opens_and_stay_when_the_petals_fall() {
     for name in ["lily", "lotus", "tulip"] {
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let bloom = asset.clip("bloom").unwrap();
-        let anther = asset.node("stamen.0.anther").unwrap();
-        let stamen = asset.node("stamen.0").unwrap();
+        let first = first_flower(&table(name));
+        let part = |n: &str| asset.node(&names::in_flower(first, n)).unwrap();
+        let (anther, stamen) = (part("stamen.0.anther"), part("stamen.0"));
         let reach = |clip, t: f32| {
             let pose = Pose::at(&asset, Some(clip), t);
             let m = glam::Mat4::from_scale_rotation_translation(

@@ -234,16 +234,13 @@ fn same_tables_give_byte_identical_files() {
 
 #[test]
 fn plant_proportions_match_the_tables() {
-    // Stem height, flower position and the open flower's size, read back from the file.
+    // Stem height, each flower's position and each open flower's size, read back from the file.
+    let mut checked = 0;
     for name in SPECIES {
         let table = florigen::species::load(&table_path(name)).unwrap();
+        let plant = plant::grow(&table, Resolution::default());
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let stem_height: f64 = table.stem.segments.iter().map(|s| s.height_m).sum();
-        let flower = asset.node("flower").unwrap();
-        assert!(
-            (asset.nodes[flower].translation.y as f64 - stem_height).abs() < 1e-5,
-            "{name}: flower on the stem top"
-        );
         let longest = table
             .flower
             .whorls
@@ -251,11 +248,31 @@ fn plant_proportions_match_the_tables() {
             .map(|w| w.shapes.bloom.length_m)
             .fold(0.0, f64::max);
         let bloom = asset.clip("bloom").unwrap();
-        let (min, max) = florigen::preview::clip_bounds(&asset, Some(bloom), 2, Some(flower));
-        let size = (max - min).max_element() as f64;
-        assert!(
-            size > 0.8 * longest && size < 2.6 * longest,
-            "{name}: flower size {size} vs petal {longest}"
-        );
+        for flower in &plant.flowers {
+            let node = asset.node(&flower.frame.name).unwrap();
+            let at = asset.nodes[node].translation.as_dvec3();
+            assert!(
+                (at - flower.frame.translation).length() < 1e-5,
+                "{name}: {} at {at} in the file, {} in the table",
+                flower.frame.name,
+                flower.frame.translation
+            );
+            let on_stem_top = flower.plan.site == florigen::species::FlowerSite::StemTip
+                && flower.pedicel.is_none();
+            if on_stem_top {
+                assert!((at.y - stem_height).abs() < 1e-5, "{name}: on the stem top");
+            }
+            // An unopened bud stays small; an open flower is about its petals' size.
+            let (min, max) = florigen::preview::clip_bounds(&asset, Some(bloom), 2, Some(node));
+            let size = (max - min).max_element() as f64;
+            let low = if flower.plan.opens { 0.8 } else { 0.1 };
+            assert!(
+                size > low * longest && size < 2.6 * longest,
+                "{name} {}: flower size {size} vs petal {longest}",
+                flower.frame.name
+            );
+            checked += 1;
+        }
     }
+    assert!(checked > SPECIES.len(), "{checked} flowers");
 }

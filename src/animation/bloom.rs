@@ -97,7 +97,9 @@ pub fn organ_schedule(table: &SpeciesTable) -> PetalSchedule {
     organ_schedule_at(table, 0.0)
 }
 
-fn organ_schedule_at(table: &SpeciesTable, offset_s: f64) -> PetalSchedule {
+/// When the organs of a flower that opens `offset_s` after the first move (see
+/// [`organ_schedule`]).
+pub fn organ_schedule_at(table: &SpeciesTable, offset_s: f64) -> PetalSchedule {
     let timing = &table.flower.bloom;
     let lag = offset_s + table.flower.whorls.len().saturating_sub(1) as f64 * timing.whorl_lag_s;
     PetalSchedule {

@@ -237,6 +237,74 @@ fn posed_head(plant: &PlantGeometry, weights: [f64; 2]) -> Vec<[DVec3; 3]> {
     out
 }
 
+/// Every flower of the plant at time `t` of the `bloom` clip, each on its own clock as the clip
+/// plays it: flower k's petals on their own schedules (its offset and its own jitter,
+/// [`bloom::flower_schedules`]), its organs on its organ schedule, an unopened bud held in the
+/// bud shape. One organ per flower (receptacle, petals and organs), in the plant's frame.
+pub fn posed_flowers(table: &SpeciesTable, plant: &PlantGeometry, t: f64) -> Vec<PosedOrgan> {
+    plant
+        .flowers
+        .iter()
+        .map(|flower| {
+            let plan = flower.plan;
+            let schedules = plan
+                .opens
+                .then(|| bloom::flower_schedules(table, plan.index, plan.offset_s));
+            let mut head: Vec<[DVec3; 3]> = plant
+                .receptacle
+                .triangles()
+                .map(|t| t.map(|p| p.as_dvec3()))
+                .collect();
+            for whorl in &plant.whorls {
+                let keys = &whorl.set.surfaces;
+                for (i, place) in whorl.set.placements.iter().enumerate() {
+                    let weights = schedules
+                        .as_ref()
+                        .map_or([0.0; 2], |s| s[whorl.index][i].weights(t));
+                    head.extend(triangles(&keys[0].indices, &blend(keys, weights), place));
+                }
+            }
+            let weights = if plan.opens {
+                bloom::organ_schedule_at(table, plan.offset_s).weights(t)
+            } else {
+                [0.0; 2]
+            };
+            for (node, place) in plant.organs.flattened() {
+                let mesh = &plant.organs.meshes[node.mesh];
+                let positions = blend(&mesh.keys, weights);
+                head.extend(triangles(&mesh.keys[0].indices, &positions, &place));
+            }
+            PosedOrgan {
+                name: flower.frame.name.clone(),
+                triangles: head
+                    .iter()
+                    .map(|t| t.map(|p| flower.frame.apply(p)))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// Times at which to check a plant's flowers against each other: every petal's and organ's
+/// three key times of every flower that opens, and `between` evenly spaced samples over the
+/// whole bloom, sorted, without repeats.
+pub fn plant_check_times(table: &SpeciesTable, between: usize) -> Vec<f64> {
+    let mut times = vec![0.0];
+    let mut end: f64 = 0.0;
+    for (_, k, offset) in bloom::opening_flowers(table) {
+        let organ = bloom::organ_schedule_at(table, offset);
+        let petals = bloom::flower_schedules(table, k, offset);
+        for s in petals.into_iter().flatten().chain([organ]) {
+            times.extend([s.bud, s.opening, s.bloom]);
+            end = end.max(s.bloom);
+        }
+    }
+    times.extend((1..=between).map(|k| end * k as f64 / (between + 1) as f64));
+    times.sort_by(f64::total_cmp);
+    times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    times
+}
+
 /// How far from a leaf's attachment point its parent axis may touch it, m: the blade's base
 /// (or petiole's) sits inside its parent, so near the node the two meet by design. Twice the
 /// parent's radius there plus the petiole's base radius.
