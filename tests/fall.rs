@@ -410,12 +410,14 @@ fn a_moth_orchid_drops_its_whole_flower_as_one_body() {
 
 #[test]
 fn a_whole_corolla_falls_as_one_body_and_leaves_the_organs() {
-    // The orchid's flower on its own at the spike's tip: on the bundled raceme a whole corolla
-    // of a lower flower comes down onto the arching spike and stays caught there (not at rest
-    // within the flight cap, which the build refuses), a question for the fall's contact, not
-    // for this mode.
+    // The orchid's flower on its own at the spike's tip, turned sideways as the one-flower
+    // table had it (head_tilt_deg 45): on the bundled raceme a whole corolla of a lower flower
+    // comes down onto the arching spike and stays caught there, and a corolla facing along the
+    // spike's tip is a ring threaded on it (neither at rest within the flight cap, which the
+    // build refuses): questions for the fall's contact, not for this mode.
     let mut table = florigen::species::load(&table_path("orchid")).unwrap();
     table.habit = Default::default();
+    table.flower.head_tilt_deg = 45.0;
     assert!(table.single_flower());
     table.fall.shedding = Shedding::WholeCorolla;
     let plant = florigen::geometry::plant::grow(&table, Resolution::default());

@@ -817,7 +817,18 @@ fn two_species_in_one_godot_project_keep_their_own_materials() {
     assert!(checked > 5 * 20, "{checked} mesh nodes checked");
     // The tulip's receptacle is hidden now (no node): the lily's and the
     // lotus's, of different colours, stand in for the pair.
-    let receptacle = |name: &str| floats(&run.results[name]["materials"]["receptacle"]["albedo"]);
+    // The receptacle of each plant's first flower (`receptacle` or `flower.0.receptacle`).
+    let receptacle = |name: &str| {
+        let plant = Plant::load(name);
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let first = (!table.single_flower()).then_some(0);
+        let node = plant
+            .asset
+            .node(&florigen::names::in_flower(first, "receptacle"))
+            .unwrap_or_else(|| panic!("{name}: no receptacle"));
+        let godot = godot_name(&plant.asset, node);
+        floats(&run.results[name]["materials"][godot.as_str()]["albedo"])
+    };
     assert_ne!(
         receptacle("lily"),
         receptacle("lotus"),

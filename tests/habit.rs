@@ -191,6 +191,75 @@ fn no_flower_passes_through_another_at_any_bloom_stage() {
     assert!(checked > 6 * 12, "checked {checked} moments");
 }
 
+/// Each node's petiole is the table's petiole scaled from `petiole_scale_from` (lowest node) to
+/// `petiole_scale_to` (highest), its blade at its tip; leaves on them still cross nothing; a
+/// scale out of range, a scaled petiole past the longest allowed, or a scale without a petiole
+/// is refused naming the field.
+#[test]
+fn petioles_take_their_length_node_by_node_from_the_arrangement() {
+    let mut v = rosette_on_petioles();
+    v["leaves"]["arrangement"]["petiole_scale_from"] = json!(1.5);
+    v["leaves"]["arrangement"]["petiole_scale_to"] = json!(0.5);
+    let table = parsed(&v);
+    let g = plant::grow(&table, Resolution::default());
+    let base = table.leaves.petiole.as_ref().unwrap().length_m;
+    let expected = [1.5, 1.25, 1.0, 0.75, 0.5];
+    assert_eq!(g.leaf_sites.len(), expected.len());
+    for (i, site) in g.leaf_sites.iter().enumerate() {
+        let axis = &g.axes[site.petiole.expect("a petiole")];
+        let shape = &g.axis_shapes[axis.shape].shape;
+        let length = shape.path.length();
+        assert!(
+            (length - base * expected[i]).abs() < 1e-9,
+            "leaf {i}: petiole {length} m"
+        );
+        let tip = shape.tip(&axis.placement).origin;
+        assert!((g.leaves.placements[i].translation - tip).length() < 1e-12);
+    }
+    let shapes: std::collections::BTreeSet<usize> = g
+        .leaf_sites
+        .iter()
+        .map(|s| g.axes[s.petiole.unwrap()].shape)
+        .collect();
+    assert_eq!(shapes.len(), 5, "one petiole shape per length");
+    assert_eq!(check_plant("graded petioles", &g), 15);
+    let refused = |edit: &dyn Fn(&mut Value)| -> Vec<String> {
+        let mut t = rosette_on_petioles();
+        edit(&mut t);
+        match species::parse(&t.to_string()) {
+            Ok(_) => Vec::new(),
+            Err(p) => p.iter().map(|p| p.to_string()).collect(),
+        }
+    };
+    let cases: [(&dyn Fn(&mut Value), &str); 3] = [
+        (
+            &|t| t["leaves"]["arrangement"]["petiole_scale_to"] = json!(5),
+            "leaves.arrangement.petiole_scale_to",
+        ),
+        (
+            &|t| {
+                t["leaves"]["petiole"]["length_m"] = json!(0.6);
+                t["leaves"]["arrangement"]["petiole_scale_from"] = json!(4);
+            },
+            "the longest petiole would be 2.4 m",
+        ),
+        (
+            &|t| {
+                t["leaves"].as_object_mut().unwrap().remove("petiole");
+                t["leaves"]["arrangement"]["petiole_scale_from"] = json!(0.5);
+            },
+            "petiole scales need a petiole",
+        ),
+    ];
+    for (edit, expected) in cases {
+        let problems = refused(edit);
+        assert!(
+            problems.iter().any(|p| p.contains(expected)),
+            "{expected}: {problems:?}"
+        );
+    }
+}
+
 /// The flower check can fail: flower 1 moved onto flower 0 and turned a little passes through
 /// it.
 #[test]

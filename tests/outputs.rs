@@ -109,8 +109,8 @@ fn gltf_importer_finds_the_contract_nodes_meshes_and_textures() {
                 .base_color_texture()
                 .is_some());
         }
-        // Textures: stem, four leaf seasons, one per whorl, and a normal map for the leaves and
-        // each whorl whose optics give vein relief; all embedded.
+        // Textures: stem, four leaf seasons, one per whorl, a normal map for the leaves and each
+        // whorl whose optics give vein relief, one per side-axis colour; all embedded.
         let relief = |o: &Option<florigen::species::Optics>| {
             o.as_ref().is_some_and(|o| o.vein_relief > 0.0) as usize
         };
@@ -121,9 +121,17 @@ fn gltf_importer_finds_the_contract_nodes_meshes_and_textures() {
                 .iter()
                 .map(|w| relief(&w.optics))
                 .sum::<usize>();
+        // Side axes of a colour other than the stem's have a bark texture per colour.
+        let axis_colours: std::collections::BTreeSet<&str> = plant
+            .axis_shapes
+            .iter()
+            .filter_map(|s| s.colour.as_ref())
+            .filter(|c| **c != table.stem.color)
+            .map(|c| c.0.as_str())
+            .collect();
         assert_eq!(
             images.len(),
-            5 + table.flower.whorls.len() + normal_maps,
+            5 + table.flower.whorls.len() + normal_maps + axis_colours.len(),
             "{name}: images"
         );
         assert!(

@@ -150,7 +150,16 @@ pub const LEAF_KEYS: [&str; 3] = ["young", "mature", "senescent"];
 /// Builds the plant's geometry from a validated table.
 pub fn grow(table: &SpeciesTable, res: Resolution) -> PlantGeometry {
     let stem_axis = StemAxis::new(&table.stem);
-    let stem_surface = stem::stem_surface(&stem_axis);
+    // A stem whose top bears no flower (a raceme's) ends in a rounded apex, not a cut.
+    let flower_on_top = table
+        .flower_plans()
+        .iter()
+        .any(|p| p.site == FlowerSite::StemTip);
+    let stem_surface = if flower_on_top {
+        stem::stem_surface(&stem_axis)
+    } else {
+        stem::stem_surface_with_apex(&stem_axis)
+    };
     let receptacle_radius = table.flower.receptacle_radius_m;
     let stem_top_radius = *stem_axis.radii.last().expect("six radii");
     let whorls = table
@@ -165,6 +174,7 @@ pub fn grow(table: &SpeciesTable, res: Resolution) -> PlantGeometry {
         stem: &stem_axis,
         axes: Vec::new(),
         shapes: Vec::new(),
+        petioles: Vec::new(),
     };
     let branches = habit.branches();
     let flowers = habit.flowers(&branches);
@@ -231,6 +241,8 @@ struct HabitBuilder<'a> {
     stem: &'a StemAxis,
     axes: Vec<SideAxis>,
     shapes: Vec<AxisMesh>,
+    /// Petiole shapes made so far, by their length relative to the table's.
+    petioles: Vec<(f64, usize)>,
 }
 
 /// A placed branch: its axis index and the scale of its leaf distances.
@@ -349,7 +361,10 @@ impl HabitBuilder<'_> {
                 "habit.flowers.pedicel".into(),
             );
             let axis = &self.axes[pedicel];
-            let tip = self.shapes[shape].shape.tip(&axis.placement);
+            let mut tip = self.shapes[shape].shape.tip(&axis.placement);
+            if inflo.upright {
+                tip.rotation = upright(&tip);
+            }
             out.push(flower_at(
                 self.table,
                 name,
@@ -369,16 +384,18 @@ impl HabitBuilder<'_> {
         keys: &[Surface],
     ) -> (Vec<Placement>, Vec<LeafSite>) {
         let leaves = &self.table.leaves;
-        let petiole_shape = leaves.petiole.as_ref().map(|p| self.shape("petiole", p));
         let mut placements = Vec::new();
         let mut sites = Vec::new();
         let mut add = |me: &mut Self,
                        frame: AxisFrame,
-                       rotation: DQuat,
-                       scale: f64,
-                       per_node: u32,
+                       (rotation, scale): (DQuat, f64),
+                       (per_node, petiole_scale): (u32, f64),
                        site: (String, AxisRef)| {
             let i = placements.len();
+            let petiole_shape = leaves
+                .petiole
+                .as_ref()
+                .map(|spec| me.petiole_shape(spec, petiole_scale));
             let (translation, petiole) = match petiole_shape {
                 Some(shape) => {
                     let name = crate::names::petiole(i);
@@ -417,15 +434,18 @@ impl HabitBuilder<'_> {
                 radius,
             };
             let site = (format!("leaves.items[{i}]"), AxisRef::Stem);
-            add(self, frame, rotation, leaf.scale, 1, site);
+            add(self, frame, (rotation, leaf.scale), (1, 1.0), site);
         }
         if let Some(arrangement) = &leaves.arrangement {
             let per_node = arrangement.resolved().per_node;
-            for (along, azimuth, scale) in arrangement.leaves(1.0) {
+            let petioles = arrangement.petiole_scales();
+            for ((along, azimuth, scale), petiole) in
+                arrangement.leaves(1.0).into_iter().zip(petioles)
+            {
                 let frame = axis::stem_frame(self.stem, along);
                 let rotation = frame.turned(azimuth);
                 let site = ("leaves.arrangement".into(), AxisRef::Stem);
-                add(self, frame, rotation, scale, per_node, site);
+                add(self, frame, (rotation, scale), (per_node, petiole), site);
             }
         }
         for branch in branches {
@@ -433,7 +453,12 @@ impl HabitBuilder<'_> {
                 continue;
             };
             let per_node = arrangement.resolved().per_node;
-            for (along, azimuth, scale) in arrangement.leaves(branch.leaf_scale) {
+            let petioles = arrangement.petiole_scales();
+            for ((along, azimuth, scale), petiole) in arrangement
+                .leaves(branch.leaf_scale)
+                .into_iter()
+                .zip(petioles)
+            {
                 let axis = &self.axes[branch.axis];
                 let frame = self.shapes[axis.shape]
                     .shape
@@ -443,10 +468,27 @@ impl HabitBuilder<'_> {
                     format!("{}.leaves", branch.field),
                     AxisRef::Side(branch.axis),
                 );
-                add(self, frame, rotation, scale, per_node, site);
+                add(self, frame, (rotation, scale), (per_node, petiole), site);
             }
         }
         (placements, sites)
+    }
+
+    /// The shape of a petiole `scale` times the table's length, shared by the petioles of that
+    /// length: `petiole` for the first length met, `petiole.<n>` for the n-th other.
+    fn petiole_shape(&mut self, spec: &AxisSpec, scale: f64) -> usize {
+        if let Some(&(_, shape)) = self.petioles.iter().find(|(s, _)| *s == scale) {
+            return shape;
+        }
+        let name = match self.petioles.len() {
+            0 => "petiole".to_string(),
+            n => format!("petiole.{n}"),
+        };
+        let mut scaled = spec.clone();
+        scaled.length_m *= scale;
+        let shape = self.shape(&name, &scaled);
+        self.petioles.push((scale, shape));
+        shape
     }
 }
 
@@ -504,6 +546,22 @@ pub const ATTACHMENT_ZONE: f64 = 2.0;
 const CLEARANCE: f64 = 1.1;
 /// Most tenths of a radius [`standoff`] moves a blade out.
 const STANDOFF_STEPS: usize = 60;
+
+/// An upright flower's frame at an axis tip (`habit.flowers.upright`): +Y horizontal, the way
+/// the tip leans (the tip's own +X side where it stands vertical), −X straight up, so that
+/// [`flower_at`]'s head tilt leans the face down and the whorls' azimuth 180° is up.
+fn upright(tip: &AxisFrame) -> DQuat {
+    let along = tip.rotation * DVec3::Y;
+    let side = tip.rotation * DVec3::X;
+    let level = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+    let facing = if level(along).length() > 1e-6 {
+        level(along).normalize()
+    } else {
+        level(side).normalize_or(DVec3::X)
+    };
+    let x = -DVec3::Y;
+    DQuat::from_mat3(&glam::DMat3::from_cols(x, facing, x.cross(facing)))
+}
 
 /// A flower head at the tip of an axis: its +Y along the tip's direction, then tilted by
 /// `head_tilt_deg` further outwards (the pedicel's own plane, so a nodding pedicel's flower

@@ -142,10 +142,65 @@ pub fn stem_surface(axis: &StemAxis) -> Surface {
     axis_surface(axis, DVec3::Y)
 }
 
+/// The stem's tube closed at the top by a rounded apex instead of a flat cut: the stem of a
+/// raceme (its flowers all on pedicels along it) ends in its growing tip, not in a cut tube.
+pub fn stem_surface_with_apex(axis: &StemAxis) -> Surface {
+    let n = axis.centres.len();
+    // The tube without its top cap: the apex closes it.
+    let top = Ring {
+        centre: axis.centres[n - 1],
+        axis: axis.top_direction(),
+        radius: axis.radii[n - 1],
+        along: axis.length(),
+    };
+    let mut surface = axis_surface_open_top(axis, DVec3::Y);
+    surface.append(&apex(&top, TAU * axis.radii[0]));
+    surface
+}
+
+/// Quarter-circle profile steps of a rounded apex: angles from the top ring towards the tip.
+const APEX_STEPS: [f64; 4] = [0.0, 30.0, 60.0, 80.0];
+
+/// A dome on a tube's top ring: rings on a quarter circle of the ring's radius, shrinking to a
+/// small flat cap at the tip; texture v continues the tube's (`v_repeat` m per repeat).
+fn apex(top: &Ring, v_repeat: f64) -> Surface {
+    let rings: Vec<Ring> = APEX_STEPS
+        .iter()
+        .map(|deg| {
+            let (sin, cos) = deg.to_radians().sin_cos();
+            Ring {
+                centre: top.centre + top.axis * top.radius * sin,
+                axis: top.axis,
+                radius: top.radius * cos,
+                along: top.along + top.radius * deg.to_radians(),
+            }
+        })
+        .collect();
+    let mut surface = tube(&rings, v_repeat);
+    surface.append(&cap(&rings[rings.len() - 1], true));
+    surface
+}
+
 /// The tube of any chained axis (stem, branch, pedicel, petiole) with its two caps; the base
 /// ring lies square to `base_normal` (the ground's normal for the stem, the first segment's
 /// direction for a side axis, whose base sits inside its parent).
 pub fn axis_surface(axis: &StemAxis, base_normal: DVec3) -> Surface {
+    let mut surface = axis_surface_open_top(axis, base_normal);
+    let n = axis.centres.len();
+    surface.append(&cap(
+        &Ring {
+            centre: axis.centres[n - 1],
+            axis: axis.top_direction(),
+            radius: axis.radii[n - 1],
+            along: axis.length(),
+        },
+        true,
+    ));
+    surface
+}
+
+/// The tube of a chained axis with its base cap only.
+fn axis_surface_open_top(axis: &StemAxis, base_normal: DVec3) -> Surface {
     let n = axis.centres.len();
     let mut rings = Vec::with_capacity(n);
     let mut along = 0.0;
@@ -172,7 +227,6 @@ pub fn axis_surface(axis: &StemAxis, base_normal: DVec3) -> Surface {
     let repeat = TAU * axis.radii[0];
     let mut surface = tube(&rings, repeat);
     surface.append(&cap(&rings[0], false));
-    surface.append(&cap(&rings[n - 1], true));
     surface
 }
 
@@ -315,7 +369,45 @@ mod tests {
     #[test]
     fn tube_is_watertight_and_stays_above_ground() {
         let axis = StemAxis::new(&stem());
-        let s = stem_surface(&axis);
+        assert_watertight_above_ground(&stem_surface(&axis));
+    }
+
+    #[test]
+    fn a_stem_with_an_apex_is_closed_by_a_dome_on_its_top() {
+        let axis = StemAxis::new(&stem());
+        let s = stem_surface_with_apex(&axis);
+        assert_watertight_above_ground(&s);
+        // The dome rises over the top ring by the radius (to the small tip cap at 80°) and
+        // stays inside the hemisphere on the top ring.
+        let (top, r, up) = (
+            *axis.centres.last().unwrap(),
+            *axis.radii.last().unwrap(),
+            axis.top_direction(),
+        );
+        let rise = s
+            .positions
+            .iter()
+            .map(|p| (p.as_dvec3() - top).dot(up))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let expected = r * 80f64.to_radians().sin();
+        assert!((rise - expected).abs() < 1e-6, "rise {rise} vs {expected}");
+        for p in &s.positions {
+            let d = p.as_dvec3() - top;
+            if d.dot(up) > 1e-9 {
+                assert!(d.length() <= r + 1e-6, "{d:?} outside the dome");
+            }
+        }
+        // The flat cut has no such rise.
+        let flat = stem_surface(&axis);
+        let flat_rise = flat
+            .positions
+            .iter()
+            .map(|p| (p.as_dvec3() - top).dot(up))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(flat_rise < 1e-6);
+    }
+
+    fn assert_watertight_above_ground(s: &Surface) {
         assert!(
             s.positions.iter().all(|p| p.y >= -1e-7),
             "nothing below the ground"

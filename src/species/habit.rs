@@ -102,6 +102,14 @@ pub struct LeafArrangement {
     /// Size of the highest node's leaves, in [0.05, 4] (default 1).
     #[serde(default = "one")]
     pub scale_to: f64,
+    /// Length of the lowest node's petioles relative to `leaves.petiole.length_m`, in
+    /// [0.1, 4] (default 1); only with a petiole.
+    #[serde(default = "one")]
+    pub petiole_scale_from: f64,
+    /// Length of the highest node's petioles relative to `leaves.petiole.length_m`, in
+    /// [0.1, 4] (default 1): petiole lengths go linearly from node to node, as the sizes do.
+    #[serde(default = "one")]
+    pub petiole_scale_to: f64,
 }
 
 fn one() -> f64 {
@@ -157,6 +165,14 @@ pub struct Inflorescence {
     /// terminal flower, which then sits on it at the stem's tip).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pedicel: Option<AxisSpec>,
+    /// Hold each flower on a pedicel upright, facing outwards, whatever the slope of the axis
+    /// it sits on (default false: the flower's axis continues its pedicel's tip). Upright: the
+    /// flower's axis points horizontally the way its pedicel's tip leans (then down by
+    /// `flower.head_tilt_deg`), turned about it so that the whorls' azimuth 180° points up and
+    /// 0° down: a moth orchid's resupinate flowers, lip lowermost, face out from its arching
+    /// spike rather than tipping with it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub upright: bool,
 }
 
 fn one_flower() -> u32 {
@@ -266,6 +282,24 @@ impl LeafArrangement {
         }
     }
 
+    /// Each leaf's petiole length relative to the table's petiole, in the order of
+    /// [`LeafArrangement::leaves`].
+    pub fn petiole_scales(&self) -> Vec<f64> {
+        let p = self.resolved();
+        (0..p.nodes)
+            .flat_map(|j| {
+                let s = if p.nodes > 1 {
+                    j as f64 / (p.nodes - 1) as f64
+                } else {
+                    0.0
+                };
+                let scale =
+                    self.petiole_scale_from + (self.petiole_scale_to - self.petiole_scale_from) * s;
+                std::iter::repeat_n(scale, p.per_node as usize)
+            })
+            .collect()
+    }
+
     /// Each leaf's (distance along the axis, azimuth in degrees, scale), lowest node first, in
     /// the axis' own length `length_scale` times the table's distances.
     pub fn leaves(&self, length_scale: f64) -> Vec<(f64, f64, f64)> {
@@ -325,6 +359,7 @@ impl SpeciesTable {
             open_interval_s: 2.0,
             unopened_buds: 0,
             pedicel: None,
+            upright: false,
         })
     }
 
@@ -463,8 +498,10 @@ pub const MAX_GENERATED_BRANCHES: u32 = 16;
 pub(super) fn validate(c: &mut Checker, table: &SpeciesTable) {
     let stem = stem_shape(table);
     let stem_length = stem.as_ref().map(|s| s.length());
+    let petiole = table.leaves.petiole.as_ref();
     if let Some(a) = &table.leaves.arrangement {
         arrangement(c, "leaves.arrangement", a, stem_length);
+        petiole_scales(c, "leaves.arrangement", a, petiole);
     }
     if let Some(p) = &table.leaves.petiole {
         axis(c, "leaves.petiole", p, MAX_PETIOLE_M, None);
@@ -482,10 +519,14 @@ pub(super) fn validate(c: &mut Checker, table: &SpeciesTable) {
         axis(c, &format!("{p}.axis"), &branch.axis, MAX_BRANCH_M, parent);
         if let Some(a) = &branch.leaves {
             arrangement(c, &format!("{p}.leaves"), a, Some(branch.axis.length_m));
+            petiole_scales(c, &format!("{p}.leaves"), a, petiole);
         }
     }
     if let Some(rule) = &table.habit.branching {
         branch_rule(c, rule, &radius_at);
+        if let Some(a) = &rule.leaves {
+            petiole_scales(c, "habit.branching.leaves", a, petiole);
+        }
     }
     // The census below lists every flower and branch: only once their counts are known sane.
     let counts_sane = table
@@ -680,6 +721,45 @@ fn arrangement(c: &mut Checker, p: &str, a: &LeafArrangement, axis_length: Optio
     let min_scale = super::validate::MIN_LEAF_SCALE;
     c.positive(&field("scale_from"), a.scale_from, min_scale, 4.0);
     c.positive(&field("scale_to"), a.scale_to, min_scale, 4.0);
+    c.positive(
+        &field("petiole_scale_from"),
+        a.petiole_scale_from,
+        MIN_PETIOLE_SCALE,
+        4.0,
+    );
+    c.positive(
+        &field("petiole_scale_to"),
+        a.petiole_scale_to,
+        MIN_PETIOLE_SCALE,
+        4.0,
+    );
+}
+
+/// Shortest petiole relative to the table's.
+pub const MIN_PETIOLE_SCALE: f64 = 0.1;
+
+/// A scaled petiole stays within the longest a petiole may be.
+fn petiole_scales(c: &mut Checker, p: &str, a: &LeafArrangement, petiole: Option<&AxisSpec>) {
+    let scaled = a.petiole_scale_from != 1.0 || a.petiole_scale_to != 1.0;
+    let Some(petiole) = petiole else {
+        if scaled {
+            c.fail(
+                format!("{p}.petiole_scale_from"),
+                "petiole scales need a petiole (leaves.petiole)",
+            );
+        }
+        return;
+    };
+    let longest = petiole.length_m * a.petiole_scale_from.max(a.petiole_scale_to);
+    if longest.is_finite() && longest > MAX_PETIOLE_M {
+        c.fail(
+            format!("{p}.petiole_scale_to"),
+            format!(
+                "the longest petiole would be {} m (leaves.petiole.length_m × the larger scale); at most {MAX_PETIOLE_M} m",
+                compact(rounded(longest))
+            ),
+        );
+    }
 }
 
 fn inflorescence(

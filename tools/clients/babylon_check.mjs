@@ -66,7 +66,9 @@ window.check = async (url) => {
     g.stop();
     groups.push({
       name: g.name, from: g.from / fps, to: g.to / fps, animations: g.targetedAnimations.length,
-      petalMoved: largestChange(first.positions, last.positions, (k) => k.startsWith('petal.')),
+      // A petal of the plant's only flower (petal.W.I) or of flower K (flower.K.petal.W.I);
+      // character classes, not backslashes, inside this template string.
+      petalMoved: largestChange(first.positions, last.positions, (k) => /^(flower[.][0-9]+[.])?petal[.]/.test(k)),
       influenceChanged: largestChange(first.influences, last.influences),
       scaleChanged: largestChange(first.scales, last.scales),
     });
