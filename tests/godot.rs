@@ -818,7 +818,7 @@ fn two_species_in_one_godot_project_keep_their_own_materials() {
     // The tulip's receptacle is hidden now (no node): the lily's and the
     // lotus's, of different colours, stand in for the pair.
     // The receptacle of each plant's first flower (`receptacle` or `flower.0.receptacle`).
-    let receptacle = |name: &str| {
+    let receptacle = |name: &'static str| {
         let plant = Plant::load(name);
         let table = florigen::species::load(&table_path(name)).unwrap();
         let first = (!table.single_flower()).then_some(0);

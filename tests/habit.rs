@@ -191,6 +191,9 @@ fn no_flower_passes_through_another_at_any_bloom_stage() {
     assert!(checked > 6 * 12, "checked {checked} moments");
 }
 
+/// An edit of a table under test.
+type TableEdit = dyn Fn(&mut Value);
+
 /// Each node's petiole is the table's petiole scaled from `petiole_scale_from` (lowest node) to
 /// `petiole_scale_to` (highest), its blade at its tip; leaves on them still cross nothing; a
 /// scale out of range, a scaled petiole past the longest allowed, or a scale without a petiole
@@ -223,7 +226,7 @@ fn petioles_take_their_length_node_by_node_from_the_arrangement() {
         .collect();
     assert_eq!(shapes.len(), 5, "one petiole shape per length");
     assert_eq!(check_plant("graded petioles", &g), 15);
-    let refused = |edit: &dyn Fn(&mut Value)| -> Vec<String> {
+    let refused = |edit: &TableEdit| -> Vec<String> {
         let mut t = rosette_on_petioles();
         edit(&mut t);
         match species::parse(&t.to_string()) {
@@ -231,7 +234,7 @@ fn petioles_take_their_length_node_by_node_from_the_arrangement() {
             Err(p) => p.iter().map(|p| p.to_string()).collect(),
         }
     };
-    let cases: [(&dyn Fn(&mut Value), &str); 3] = [
+    let cases: [(&TableEdit, &str); 3] = [
         (
             &|t| t["leaves"]["arrangement"]["petiole_scale_to"] = json!(5),
             "leaves.arrangement.petiole_scale_to",
