@@ -836,20 +836,24 @@ fn quantise_i16(x: f32) -> i16 {
 /// rotations to 10⁻⁵), returned as the f32 values that round to exactly those integers.
 fn unit_i16_quaternion(q: [f32; 4]) -> [f32; 4] {
     let rounded = q.map(quantise_i16);
-    let length_error = |c: [i32; 4]| {
-        let sum: f64 = c.iter().map(|&v| (v as f64 / 32767.0).powi(2)).sum();
+    // Each component's three candidates (−1, 0, +1 step) and their squares, computed once:
+    // the 81 combinations then cost four additions and a square root each.
+    let options: [[i32; 3]; 4] =
+        rounded.map(|r| [-1, 0, 1].map(|d| (r as i32 + d).clamp(-32767, 32767)));
+    let squares = options.map(|o| o.map(|v| (v as f64 / 32767.0).powi(2)));
+    let length_error = |d: [usize; 4]| {
+        let sum: f64 = (0..4).map(|k| squares[k][d[k]]).sum();
         (sum.sqrt() - 1.0).abs()
     };
-    let mut best = rounded.map(i32::from);
+    let (mut best, mut best_error) = ([1; 4], length_error([1; 4]));
     for nudge in 0..81 {
-        let step = [nudge % 3, nudge / 3 % 3, nudge / 9 % 3, nudge / 27].map(|d| d - 1);
-        let candidate: [i32; 4] =
-            [0, 1, 2, 3].map(|k| (rounded[k] as i32 + step[k]).clamp(-32767, 32767));
-        if length_error(candidate) < length_error(best) {
-            best = candidate;
+        let d = [nudge % 3, nudge / 3 % 3, nudge / 9 % 3, nudge / 27];
+        let error = length_error(d);
+        if error < best_error {
+            (best, best_error) = (d, error);
         }
     }
-    best.map(|v| v as f32 / 32767.0)
+    [0, 1, 2, 3].map(|k| options[k][best[k]] as f32 / 32767.0)
 }
 
 /// A track has keys, and one value (or one group of weights) per key.

@@ -12,6 +12,7 @@
 
 pub mod animation;
 pub mod build;
+pub mod fastmath;
 pub mod geometry;
 pub mod gltf_reader;
 pub mod gltf_writer;

@@ -159,7 +159,9 @@ pub fn relief_height(structure: &LeafStructure) -> Vec<f32> {
 /// Height of the fine vein network relative to the major veins in the relief.
 const FINE_VEIN_RELIEF: f32 = 0.35;
 
-fn linear_to_srgb(c: f32) -> u8 {
+/// The sRGB byte of a linear value in [0, 1] (clamped), by the formula: the reference that
+/// [`linear_to_srgb`] reproduces exactly.
+fn linear_to_srgb_formula(c: f32) -> u8 {
     let c = c.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 {
         c * 12.92
@@ -169,7 +171,98 @@ fn linear_to_srgb(c: f32) -> u8 {
     (s * 255.0).round() as u8
 }
 
+/// Buckets of the lookup in [`linear_to_srgb`]: the formula's steepest slope (12.92·255 per
+/// unit) crosses at most one byte boundary per 1/4096.
+const SRGB_BUCKETS: usize = 4096;
+
+/// The lookup tables of [`linear_to_srgb`]: the byte at each bucket's low end, and for each
+/// byte v the smallest linear value whose byte is at least v.
+struct SrgbLookup {
+    base: Vec<u8>,
+    thresholds: [f32; 257],
+}
+
+fn srgb_lookup() -> &'static SrgbLookup {
+    static LOOKUP: std::sync::OnceLock<SrgbLookup> = std::sync::OnceLock::new();
+    LOOKUP.get_or_init(|| {
+        let base = (0..=SRGB_BUCKETS)
+            .map(|j| linear_to_srgb_formula(j as f32 / SRGB_BUCKETS as f32))
+            .collect();
+        let mut thresholds = [f32::INFINITY; 257];
+        thresholds[0] = f32::NEG_INFINITY;
+        for (v, t) in thresholds.iter_mut().enumerate().take(256).skip(1) {
+            // Bisection on the bit patterns of [0, 1], in which order the formula rises.
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+            if linear_to_srgb_formula(1.0) < v as u8 {
+                continue;
+            }
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if linear_to_srgb_formula(f32::from_bits(mid)) >= v as u8 {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *t = f32::from_bits(lo);
+        }
+        SrgbLookup { base, thresholds }
+    })
+}
+
+/// The sRGB byte of a linear value (clamped to [0, 1]): the same byte as the formula
+/// (`linear_to_srgb_formula`; tested over every 97th float of [0, 1] and both sides of every
+/// step) from a bucket table and at most a comparison or two, instead of a `powf` per channel.
+fn linear_to_srgb(c: f32) -> u8 {
+    if c.is_nan() || c <= 0.0 {
+        return linear_to_srgb_formula(c);
+    }
+    let lookup = srgb_lookup();
+    let j = ((c.min(1.0) * SRGB_BUCKETS as f32) as usize).min(SRGB_BUCKETS);
+    let mut v = lookup.base[j] as usize;
+    while v < 255 && c >= lookup.thresholds[v + 1] {
+        v += 1;
+    }
+    v as u8
+}
+
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
     let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_srgb_lookup_gives_the_formulas_byte() {
+        let mut checked = 0usize;
+        // Every 97th float of [0, 1], and a few outside it.
+        let mut bits = 0u32;
+        while bits <= 1.0f32.to_bits() {
+            let c = f32::from_bits(bits);
+            assert_eq!(linear_to_srgb(c), linear_to_srgb_formula(c), "{c}");
+            checked += 1;
+            bits += 97;
+        }
+        // Both sides of every step, where a lookup would go wrong first.
+        for t in &srgb_lookup().thresholds[1..256] {
+            if t.is_finite() {
+                for c in [
+                    f32::from_bits(t.to_bits() - 1),
+                    *t,
+                    f32::from_bits(t.to_bits() + 1),
+                ] {
+                    assert_eq!(linear_to_srgb(c), linear_to_srgb_formula(c), "{c}");
+                    checked += 1;
+                }
+            }
+        }
+        for c in [-1.0, -0.0, 1.0, 1.5, f32::INFINITY, f32::NAN] {
+            assert_eq!(linear_to_srgb(c), linear_to_srgb_formula(c), "{c}");
+            checked += 1;
+        }
+        assert!(checked > 10_000_000, "{checked}");
+    }
 }

@@ -27,7 +27,7 @@ struct Node {
 
 /// Shortest displacement from a to b on the unit torus.
 fn wrap_delta(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    let d = |x: f64| x - x.round();
+    let d = |x: f64| x - crate::fastmath::round(x);
     [d(b[0] - a[0]), d(b[1] - a[1])]
 }
 

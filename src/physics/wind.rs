@@ -141,6 +141,8 @@ pub struct Wind {
     /// A uniform velocity added everywhere, m/s (zero for the Beaufort winds).
     pub uniform: DVec3,
     modes: Vec<Mode>,
+    /// The same modes by component (structure of arrays), as `gust` reads them.
+    field: ModeField,
     /// The span of the path last sampled (`sample`): one petal at a time samples a wind.
     span: Cell<Option<GustSpan>>,
 }
@@ -195,10 +197,12 @@ impl Wind {
             eddy_lifetime_s: length / sigma.max(DVec3::splat(1e-12)),
             uniform: DVec3::ZERO,
             modes: Vec::new(),
+            field: ModeField::default(),
             span: Cell::new(None),
         };
         if u_star > 0.0 {
             wind.modes = wind.draw_modes(seed);
+            wind.field = ModeField::of(&wind.modes);
         }
         wind
     }
@@ -239,9 +243,20 @@ impl Wind {
     /// The turbulent velocity field (before the near-ground scaling) at a world point and
     /// time, m/s: one cosine per mode.
     pub fn gust(&self, p: DVec3, t: f64) -> DVec3 {
+        let f = &self.field;
         let mut value = DVec3::ZERO;
-        for m in &self.modes {
-            value += m.amplitude * cos(m.k.dot(p) + m.nu * t + m.phase);
+        // The cosines in chunks of eight, in mode order, each mode's term added in turn: the
+        // same sum as one mode at a time, from flat arrays the compiler can keep in registers.
+        let mut cosines = [0.0f64; 8];
+        for start in (0..f.nu.len()).step_by(8) {
+            let end = (start + 8).min(f.nu.len());
+            for (j, c) in cosines[..end - start].iter_mut().enumerate() {
+                let i = start + j;
+                *c = cos(f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z + f.nu[i] * t + f.phase[i]);
+            }
+            for (j, c) in cosines[..end - start].iter().enumerate() {
+                value += f.amplitude[start + j] * *c;
+            }
         }
         value
     }
@@ -366,17 +381,57 @@ impl Wind {
     }
 }
 
-/// cos θ from [`sin_cos`].
+/// The modes of a field by component, for [`Wind::gust`].
+#[derive(Clone, Debug, Default)]
+struct ModeField {
+    kx: Vec<f64>,
+    ky: Vec<f64>,
+    kz: Vec<f64>,
+    nu: Vec<f64>,
+    phase: Vec<f64>,
+    amplitude: Vec<DVec3>,
+}
+
+impl ModeField {
+    fn of(modes: &[Mode]) -> ModeField {
+        ModeField {
+            kx: modes.iter().map(|m| m.k.x).collect(),
+            ky: modes.iter().map(|m| m.k.y).collect(),
+            kz: modes.iter().map(|m| m.k.z).collect(),
+            nu: modes.iter().map(|m| m.nu).collect(),
+            phase: modes.iter().map(|m| m.phase).collect(),
+            amplitude: modes.iter().map(|m| m.amplitude).collect(),
+        }
+    }
+}
+
+/// cos θ, the same number as [`sin_cos`]'s, with the quadrant chosen without a branch.
 #[inline]
 fn cos(theta: f64) -> f64 {
-    sin_cos(theta).1
+    let q = crate::fastmath::round(theta * std::f64::consts::FRAC_2_PI);
+    let x = theta - q * std::f64::consts::FRAC_PI_2;
+    let x2 = x * x;
+    let s =
+        x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 / 362_880.0))));
+    let c = 1.0
+        + x2 * (-0.5
+            + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 - x2 / 3_628_800.0))));
+    let quadrant = q as i64;
+    let v = if quadrant & 1 == 0 { c } else { s };
+    // Quadrants 1 and 2 negate.
+    if (quadrant + 1) & 2 == 0 {
+        v
+    } else {
+        -v
+    }
 }
 
 /// sin θ and cos θ to ~1e-9, from a quarter-turn reduction and Taylor polynomials on
-/// [−π/4, π/4]: several times cheaper than the library's, and deterministic.
-#[inline]
+/// [−π/4, π/4]: several times cheaper than the library's, and deterministic. (The field needs
+/// only [`cos`]; this is its reference in the tests.)
+#[cfg(test)]
 fn sin_cos(theta: f64) -> (f64, f64) {
-    let q = (theta * std::f64::consts::FRAC_2_PI).round();
+    let q = crate::fastmath::round(theta * std::f64::consts::FRAC_2_PI);
     let x = theta - q * std::f64::consts::FRAC_PI_2;
     let x2 = x * x;
     let s =
@@ -485,6 +540,17 @@ mod tests {
             checked += 1;
         }
         assert_eq!(checked, 40_000);
+    }
+
+    #[test]
+    fn the_branchless_cosine_is_the_quadrant_cosine() {
+        let mut checked = 0;
+        for k in -200_000..200_000 {
+            let theta = k as f64 * 0.00731 + (k as f64).powi(3) * 1e-9;
+            assert_eq!(cos(theta).to_bits(), sin_cos(theta).1.to_bits(), "{theta}");
+            checked += 1;
+        }
+        assert_eq!(checked, 400_000);
     }
 
     #[test]
