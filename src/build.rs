@@ -417,19 +417,25 @@ fn build_one_unguarded(source: &TableSource, config: &BuildConfig) -> Result<Bui
             problem: "is a folder; the .glb cannot be written in its place".into(),
         });
     }
-    let (scene, falls, mut timings) =
-        plant_scene(&name, &table, config).map_err(|source| BuildError::Geometry {
-            file: table_path.to_path_buf(),
-            source,
-        })?;
-    let warnings = timings.time("petal check", || {
-        let geometry = plant::grow(&table, config.resolution);
-        check_petals_apart(&table, &geometry)
-            .err()
-            .map(|w| format!("{}: {w}", table_path.display()))
-            .into_iter()
-            .collect()
-    });
+    // The petal check reads only the geometry: it runs beside the falls and the scene.
+    let (scene, (warnings, check_s)) = rayon::join(
+        || plant_scene(&name, &table, config),
+        || {
+            let started = Instant::now();
+            let geometry = plant::grow(&table, config.resolution);
+            let warnings: Vec<String> = check_petals_apart(&table, &geometry)
+                .err()
+                .map(|w| format!("{}: {w}", table_path.display()))
+                .into_iter()
+                .collect();
+            (warnings, started.elapsed().as_secs_f64())
+        },
+    );
+    let (scene, falls, mut timings) = scene.map_err(|source| BuildError::Geometry {
+        file: table_path.to_path_buf(),
+        source,
+    })?;
+    timings.stages.push(("petal check", check_s));
     let bytes = timings
         .time("glTF writer", || {
             crate::gltf_writer::to_glb_with(&scene, &config.write)

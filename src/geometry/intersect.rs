@@ -89,13 +89,11 @@ pub fn first_petal_crossing(
         .into_par_iter()
         .find_map_first(|t| {
             let petals = posed_petals(table, plant, t);
-            let bounds: Vec<Bounds> = petals
-                .iter()
-                .map(|(_, p)| Bounds::of(p.triangles.iter().flatten().copied()))
-                .collect();
-            for (k, (a, pa)) in petals.iter().enumerate() {
-                for (l, (b, pb)) in petals.iter().enumerate().skip(k + 1) {
-                    if bounds[k].overlaps(&bounds[l]) && organs_intersect(pa, pb) {
+            // Each petal's triangles boxed and sorted once per time, not once per pair.
+            let sweeps: Vec<Sweep> = petals.iter().map(|(_, p)| Sweep::of(p)).collect();
+            for (k, (a, _)) in petals.iter().enumerate() {
+                for (l, (b, _)) in petals.iter().enumerate().skip(k + 1) {
+                    if sweeps[k].crosses(&sweeps[l]) {
                         return Some(PetalCrossing { t, a: *a, b: *b });
                     }
                 }
@@ -396,6 +394,60 @@ pub fn contact(a: &PosedOrgan, b: &PosedOrgan) -> Option<DVec3> {
     None
 }
 
+/// One organ's triangles with their boxes, sorted by the boxes' low x, for testing it against
+/// many others: the same answer as [`organs_intersect`] (a pair of triangles whose boxes
+/// overlap and that intersect), without boxing and sorting both organs again for every pair.
+struct Sweep {
+    bounds: Bounds,
+    triangles: Vec<([DVec3; 3], Bounds)>,
+    /// The widest triangle box along x.
+    widest: f64,
+}
+
+impl Sweep {
+    fn of(organ: &PosedOrgan) -> Sweep {
+        let mut triangles: Vec<([DVec3; 3], Bounds)> = organ
+            .triangles
+            .iter()
+            .map(|t| (*t, Bounds::of(*t)))
+            .collect();
+        triangles.sort_by(|x, y| x.1.min.x.total_cmp(&y.1.min.x));
+        let widest = triangles
+            .iter()
+            .map(|(_, b)| b.max.x - b.min.x)
+            .fold(0.0, f64::max);
+        Sweep {
+            bounds: Bounds::of(organ.triangles.iter().flatten().copied()),
+            triangles,
+            widest,
+        }
+    }
+
+    /// Do the two organs pass through each other?
+    fn crosses(&self, other: &Sweep) -> bool {
+        if !self.bounds.overlaps(&other.bounds) {
+            return false;
+        }
+        let list = &other.triangles;
+        for (ta, bta) in self
+            .triangles
+            .iter()
+            .filter(|(_, b)| b.overlaps(&other.bounds))
+        {
+            let start = list.partition_point(|(_, bt)| bt.min.x < bta.min.x - other.widest);
+            for (tb, btb) in &list[start..] {
+                if btb.min.x > bta.max.x {
+                    break;
+                }
+                if bta.overlaps(btb) && triangles_intersect(ta, tb) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
 /// Names of every pair of organs that pass through each other.
 pub fn intersecting_pairs(organs: &[PosedOrgan]) -> Vec<(String, String)> {
     let mut pairs = Vec::new();
@@ -447,5 +499,43 @@ mod tests {
         let bar = tri([-1.0, 0.3, 0.0], [2.0, 0.3, 0.0], [0.5, 0.3, 0.5]);
         let wall = tri([0.0, 0.0, 0.1], [1.0, 1.0, 0.1], [0.5, 0.5, -2.0]);
         assert!(triangles_intersect(&bar, &wall));
+    }
+
+    #[test]
+    fn the_sorted_sweep_answers_as_the_pairwise_test() {
+        let (mut crossing, mut apart) = (0, 0);
+        for name in ["lotus", "gardenia", "orchid"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("species/{name}.json"));
+            let table = crate::species::load(&path).unwrap();
+            let plant = crate::geometry::plant::grow(&table, Default::default());
+            let times = check_times(&table, 4);
+            // Petals at two different moments: the same petal in two shapes crosses itself,
+            // neighbours at one moment stay apart.
+            for pair in times.windows(2) {
+                let mut organs: Vec<PosedOrgan> = posed_petals(&table, &plant, pair[0])
+                    .into_iter()
+                    .chain(posed_petals(&table, &plant, pair[1]))
+                    .map(|(_, o)| o)
+                    .collect();
+                organs.truncate(24);
+                let sweeps: Vec<Sweep> = organs.iter().map(Sweep::of).collect();
+                for i in 0..organs.len() {
+                    for j in i + 1..organs.len() {
+                        let want = organs_intersect(&organs[i], &organs[j]);
+                        assert_eq!(sweeps[i].crosses(&sweeps[j]), want, "{name} {i} {j}");
+                        if want {
+                            crossing += 1;
+                        } else {
+                            apart += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            crossing > 50 && apart > 50,
+            "{crossing} crossing, {apart} apart"
+        );
     }
 }
