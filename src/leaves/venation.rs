@@ -48,6 +48,10 @@ pub fn grow(seed: u64) -> Exemplar {
             parent: None,
         })
         .collect();
+    let mut grid = NodeGrid::default();
+    for (k, node) in nodes.iter().enumerate() {
+        grid.insert(k, node.pos);
+    }
     for _ in 0..160 {
         if sources.is_empty() {
             break;
@@ -55,10 +59,11 @@ pub fn grow(seed: u64) -> Exemplar {
         let mut pull = vec![[0.0f64; 2]; nodes.len()];
         let mut pulled = vec![false; nodes.len()];
         for s in &sources {
-            let nearest = (0..nodes.len())
-                .map(|k| (k, len(wrap_delta(nodes[k].pos, *s))))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .expect("nodes exist");
+            // Only a node within the influence radius pulls: the nearest among the grid cells
+            // around the source is the nearest of all whenever it is that close.
+            let Some(nearest) = grid.nearest(&nodes, *s) else {
+                continue;
+            };
             if nearest.1 < influence && nearest.1 > 1e-9 {
                 let d = wrap_delta(nodes[nearest.0].pos, *s);
                 pull[nearest.0][0] += d[0] / nearest.1;
@@ -75,6 +80,7 @@ pub fn grow(seed: u64) -> Exemplar {
                     (p[0] + step * pull[k][0] / l).rem_euclid(1.0),
                     (p[1] + step * pull[k][1] / l).rem_euclid(1.0),
                 ];
+                grid.insert(nodes.len(), next);
                 nodes.push(Node {
                     pos: next,
                     parent: Some(k),
@@ -118,6 +124,58 @@ pub fn grow(seed: u64) -> Exemplar {
         size,
         veins,
         mottle,
+    }
+}
+
+/// Cells per side of [`NodeGrid`]: 1/8 of the torus is more than the influence radius, so the
+/// 3 × 3 cells around a source hold every node that can pull towards it.
+const GRID_CELLS: usize = 8;
+
+/// The vein nodes by cell of the unit torus, for the nearest-node search.
+struct NodeGrid {
+    cells: Vec<Vec<usize>>,
+}
+
+impl Default for NodeGrid {
+    fn default() -> Self {
+        NodeGrid {
+            cells: vec![Vec::new(); GRID_CELLS * GRID_CELLS],
+        }
+    }
+}
+
+impl NodeGrid {
+    fn cell_of(p: f64) -> usize {
+        ((p * GRID_CELLS as f64) as usize).min(GRID_CELLS - 1)
+    }
+
+    fn insert(&mut self, k: usize, pos: [f64; 2]) {
+        let (i, j) = (Self::cell_of(pos[0]), Self::cell_of(pos[1]));
+        self.cells[i * GRID_CELLS + j].push(k);
+    }
+
+    /// The nearest node (index, torus distance) among the 3 × 3 cells around `s`, the lowest
+    /// index among equally near ones, as a scan of every node would choose it (`min_by`).
+    fn nearest(&self, nodes: &[Node], s: [f64; 2]) -> Option<(usize, f64)> {
+        let (i, j) = (Self::cell_of(s[0]), Self::cell_of(s[1]));
+        let n = GRID_CELLS;
+        let mut best: Option<(usize, f64)> = None;
+        for di in [n - 1, 0, 1] {
+            for dj in [n - 1, 0, 1] {
+                let cell = &self.cells[(i + di) % n * n + (j + dj) % n];
+                for &k in cell {
+                    let d = len(wrap_delta(nodes[k].pos, s));
+                    let better = match best {
+                        None => true,
+                        Some((bk, bd)) => d < bd || (d == bd && k < bk),
+                    };
+                    if better {
+                        best = Some((k, d));
+                    }
+                }
+            }
+        }
+        best
     }
 }
 
