@@ -8,7 +8,7 @@
 #[inline]
 pub fn round(x: f64) -> f64 {
     // From 2⁵² on every f64 is an integer already.
-    if !(x.abs() < 4_503_599_627_370_496.0) {
+    if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
         return x;
     }
     let t = x as i64 as f64;
