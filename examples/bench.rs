@@ -13,7 +13,8 @@
 //! - bytes per part (JSON, images, geometry, animation) of the default and the `--compress`
 //!   files, against the same textures stored as PNG (the writer's former encoding).
 //!
-//! `-- --quick` skips the micro-benchmarks above the build.
+//! `-- --quick` skips the micro-benchmarks above the build; `-- --species-dir DIR` measures the
+//! tables in DIR instead of the bundled ones (the fall, the build and the bytes).
 use florigen::animation::fall::{self, FallSettings};
 use florigen::animation::keyframes::{reduce, Tolerance};
 use florigen::leaves::{self, synthesis, venation};
@@ -21,6 +22,29 @@ use florigen::physics::Beaufort;
 use glam::{DQuat, DVec3};
 use std::path::Path;
 use std::time::Instant;
+
+/// The folder given by `--species-dir`, if any.
+fn species_dir() -> Option<std::path::PathBuf> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == "--species-dir")
+        .and_then(|k| args.get(k + 1))
+        .map(std::path::PathBuf::from)
+}
+
+/// CPU time of every thread of this process so far, s (user + system, /proc/self/stat, in
+/// clock ticks of 10 ms): what the whole build costs whatever the thread count.
+fn process_cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name (which may hold spaces) from its closing parenthesis.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let fields: Vec<f64> = after
+        .split_whitespace()
+        .map(|f| f.parse().unwrap_or(0.0))
+        .collect();
+    // utime and stime are fields 14 and 15 of the whole line, 12 and 13 after the name.
+    (fields.get(11).unwrap_or(&0.0) + fields.get(12).unwrap_or(&0.0)) / 100.0
+}
 
 /// CPU time of this (single-threaded) process, s: Linux's /proc/self/schedstat, in ns. The
 /// wall clock is no measure on a machine shared with other work.
@@ -59,9 +83,9 @@ fn fall_cost_and_proxy_error(settings: &FallSettings) {
         ..*settings
     };
     println!("species | petal-s | CPU s 16×8 | CPU s 256×128 | × real time 16×8 / 256×128 | descent m/s proxy / full | drift m proxy / full | flutter Hz proxy / full");
+    let dir = species_dir().unwrap_or_else(|| "species".into());
     for name in ["gardenia", "lily", "lotus", "orchid", "tulip"] {
-        let table =
-            florigen::species::load(std::path::Path::new(&format!("species/{name}.json"))).unwrap();
+        let table = florigen::species::load(&dir.join(format!("{name}.json"))).unwrap();
         let run = |plant: &florigen::geometry::plant::PlantGeometry, s: &FallSettings| {
             let c = cpu_seconds();
             let reports: Vec<_> = Beaufort::ALL
@@ -210,7 +234,10 @@ fn micro_benchmarks() {
 }
 
 fn tables() -> Vec<florigen::species::source::TableSource> {
-    let config = florigen::build::BuildConfig::default();
+    let config = florigen::build::BuildConfig {
+        species_dir: species_dir(),
+        ..Default::default()
+    };
     florigen::build::resolve_inputs(&config).expect("bundled species")
 }
 
@@ -221,19 +248,22 @@ fn config(
 ) -> florigen::build::BuildConfig {
     florigen::build::BuildConfig {
         out_dir: out.to_path_buf(),
+        species_dir: species_dir(),
         jobs,
         write,
         ..Default::default()
     }
 }
 
-/// Builds every species; returns (wall s, per-stage s summed over species, in stage order).
-fn build_everything(out: &Path, jobs: usize) -> (f64, Vec<(&'static str, f64)>) {
+/// Builds every species; returns (wall s, CPU s of all threads, per-stage s summed over
+/// species, in stage order).
+fn build_everything(out: &Path, jobs: usize) -> (f64, f64, Vec<(&'static str, f64)>) {
     let tables = tables();
     let config = config(out, jobs, Default::default());
-    let started = Instant::now();
+    let (started, cpu) = (Instant::now(), process_cpu_seconds());
     let results = florigen::build::build_all(&tables, &config, |_, _| {}).unwrap();
     let wall = started.elapsed().as_secs_f64();
+    let cpu = process_cpu_seconds() - cpu;
     let mut stages: Vec<(&'static str, f64)> = Vec::new();
     for built in results.into_iter().map(|r| r.expect("species builds")) {
         for (stage, t) in built.timings.stages {
@@ -243,19 +273,19 @@ fn build_everything(out: &Path, jobs: usize) -> (f64, Vec<(&'static str, f64)>) 
             }
         }
     }
-    (wall, stages)
+    (wall, cpu, stages)
 }
 
 fn whole_build() {
     let dir = tempfile::tempdir().unwrap();
     let jobs = florigen::build::default_jobs();
     let runs = 3;
-    let mut one = Vec::new();
-    let mut many = Vec::new();
+    let (mut one, mut many, mut cpu) = (Vec::new(), Vec::new(), Vec::new());
     let mut stages = Vec::new();
     for _ in 0..runs {
-        let (wall, s) = build_everything(dir.path(), 1);
+        let (wall, c, s) = build_everything(dir.path(), 1);
         one.push(wall);
+        cpu.push(c);
         stages.push(s);
         many.push(build_everything(dir.path(), jobs).0);
     }
@@ -263,14 +293,15 @@ fn whole_build() {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let (t1, tn) = (med(&mut one), med(&mut many));
+    let (t1, tn, c1) = (med(&mut one), med(&mut many), med(&mut cpu));
     println!(
         "\nwhole build of {} species (median of {runs}):",
         tables().len()
     );
     println!(
-        "  1 thread (baseline) {t1:.2} s; {jobs} threads {tn:.2} s: {:.2}x faster",
-        t1 / tn
+        "  1 thread (baseline) {t1:.2} s wall, {c1:.2} s CPU; {jobs} threads {tn:.2} s wall: {:.2}x faster; CPU over {jobs} cores {:.2} s (the wall time a machine with {jobs} free cores approaches)",
+        t1 / tn,
+        c1 / jobs as f64
     );
     let median_run = stages
         .iter()

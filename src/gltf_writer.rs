@@ -197,6 +197,9 @@ enum Data<'a> {
     U32(&'a [u32]),
     /// Values in [−1, 1] stored as normalized signed 16-bit integers.
     I16Normalized(&'a [f32]),
+    /// Values in [0, 1] stored as normalized unsigned 16-bit integers (core glTF allows them
+    /// for texture coordinates and animated rotations and weights).
+    U16Normalized(&'a [f32]),
     /// Vec3s in [−1, 1] as normalized signed bytes, each padded to 4 (KHR_mesh_quantization);
     /// `unit` vectors go through meshopt's OCTAHEDRAL filter.
     I8Normalized {
@@ -242,6 +245,7 @@ impl Writer {
         use json::accessor::ComponentType;
         let width = kind.multiplicity();
         let data_filter = matches!(data, Data::I8Normalized { unit: true, .. });
+        let unsigned = matches!(data, Data::U16Normalized(_));
         let (bytes, component, count, values): (Vec<u8>, ComponentType, usize, Vec<f64>) =
             match data {
                 Data::F32(v) => {
@@ -287,6 +291,19 @@ impl Writer {
                         values,
                     )
                 }
+                Data::U16Normalized(v) => {
+                    if v.iter().any(|x| !x.is_finite()) {
+                        return Err(WriteError::NotFinite(what.to_string()));
+                    }
+                    let ints: Vec<u16> = v.iter().map(|&x| quantise_u16(x)).collect();
+                    let values = ints.iter().map(|&i| i as f64 / 65535.0).collect();
+                    (
+                        ints.iter().flat_map(|x| x.to_le_bytes()).collect(),
+                        ComponentType::U16,
+                        v.len() / width,
+                        values,
+                    )
+                }
                 Data::I8Normalized { values: v, .. } => {
                     let bytes = v
                         .chunks_exact(3)
@@ -298,7 +315,7 @@ impl Writer {
                     (bytes, ComponentType::I8, v.len() / 3, Vec::new())
                 }
             };
-        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8);
+        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8) || unsigned;
         let key = AccessorKey {
             bytes,
             component: component.as_gl_enum(),
@@ -565,8 +582,15 @@ impl Writer {
             // Texture coordinates only where a texture reads them (unused data is flagged).
             if scene.materials[mesh.material].texture.is_some() {
                 let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
+                // Normalized u16 where every coordinate lies in [0, 1] (1/65535 of the
+                // texture, under a texel of the largest image), half the bytes of f32.
+                let data = if uvs.iter().all(|u| (0.0..=1.0).contains(u)) {
+                    Data::U16Normalized(&uvs)
+                } else {
+                    Data::F32(&uvs)
+                };
                 let uv = self.accessor(
-                    Data::F32(&uvs),
+                    data,
                     json::accessor::Type::Vec2,
                     Some(json::buffer::Target::ArrayBuffer),
                     false,
@@ -829,6 +853,11 @@ fn quantise_i8(x: f32) -> i8 {
 /// Rounds a value in [−1, 1] to a normalized i16 (glTF: f = max(c / 32767, −1)).
 fn quantise_i16(x: f32) -> i16 {
     (x.clamp(-1.0, 1.0) * 32767.0).round() as i16
+}
+
+/// Rounds a value in [0, 1] to a normalized u16 (glTF: f = c / 65535).
+fn quantise_u16(x: f32) -> u16 {
+    (x.clamp(0.0, 1.0) * 65535.0).round() as u16
 }
 
 /// A unit quaternion whose normalized-i16 rounding is as close to unit length as ±1 step per

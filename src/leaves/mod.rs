@@ -72,19 +72,31 @@ pub fn structure(seed: u64) -> LeafStructure {
     let n = TEXTURE_SIZE;
     let mut major_veins = vec![0.0; n * n];
     let mut susceptibility = vec![0.0; n * n];
-    for y in 0..n {
-        for x in 0..n {
-            let i = y * n + x;
+    // What depends on the column alone, once per column (the same numbers as per texel).
+    let columns: Vec<[f32; 5]> = (0..n)
+        .map(|x| {
             let s = (x as f32 + 0.5) / n as f32;
-            let along = 1.0 - (y as f32 + 0.5) / n as f32; // 0 at the base, 1 at the tip
             let from_mid = (s - 0.5).abs();
-            let midrib = (-(from_mid / 0.012).powi(2)).exp();
+            [
+                s,
+                from_mid,
+                (-(from_mid / 0.012).powi(2)).exp(),
+                smoothstep(0.02, 0.06, from_mid),
+                smoothstep(0.25, 1.0, 2.0 * from_mid),
+            ]
+        })
+        .collect();
+    for y in 0..n {
+        let along = 1.0 - (y as f32 + 0.5) / n as f32; // 0 at the base, 1 at the tip
+        let tip_margin = 0.6 * along.powi(4);
+        for (x, &[s, from_mid, midrib, off_midrib, side_margin]) in columns.iter().enumerate() {
+            let i = y * n + x;
             let w = along - 0.8 * from_mid;
             let count = 9.0;
             let d = ((w * count).fract() - 0.5).abs() / count;
-            let secondary = (-(d / 0.005).powi(2)).exp() * smoothstep(0.02, 0.06, from_mid);
+            let secondary = (-(d / 0.005).powi(2)).exp() * off_midrib;
             major_veins[i] = (midrib + 0.8 * secondary).min(1.0);
-            let margin = smoothstep(0.25, 1.0, 2.0 * from_mid).max(0.6 * along.powi(4));
+            let margin = side_margin.max(tip_margin);
             let veins = major_veins[i].max(0.6 * fine_veins[i]);
             // Blotches: smooth, larger than a synthesis patch, seeded with the leaf.
             let blotch = venation::periodic_noise(s, along, seed ^ 0xb107, 5);

@@ -272,9 +272,10 @@ impl Wind {
     /// `p + v·dt` at `t + dt`, and the wind over the body's height at `t` (the turbulence of
     /// its centre spread over it with the mean profile). The turbulence is evaluated at the
     /// ends of spans of [`GUST_SPAN_S`] along the body's path and interpolated linearly
-    /// between them (two evaluations per span, not two per substep), as the former gust
-    /// history was; a body that leaves the predicted path by more than
-    /// [`GUST_PATH_TOLERANCE_M`] (another petal, a bounce) starts a new span.
+    /// between them (one evaluation per span, not two per substep: a span that continues the
+    /// previous one's path starts from its end), as the former gust history was; a body that
+    /// leaves the predicted path by more than [`GUST_PATH_TOLERANCE_M`] (another petal, a
+    /// bounce) starts a new span from a fresh evaluation.
     pub fn sample(&self, p: DVec3, v: DVec3, t: f64, dt: f64) -> WindSample {
         let (gust, rate) = self.gust_along_path(p, v, t);
         let column = self.column_with(gust);
@@ -302,13 +303,26 @@ impl Wind {
             {
                 s
             }
-            _ => {
+            previous => {
                 let start = p - v * (t - t0);
+                // One evaluation per span, not two: where the body is still on the path the
+                // previous span predicted (within the same tolerance as inside a span), that
+                // span's end is this one's begin.
+                let begin = match previous {
+                    Some(s)
+                        if s.slot + 1.0 == slot
+                            && (s.start + s.velocity * GUST_SPAN_S - start).length()
+                                < GUST_PATH_TOLERANCE_M =>
+                    {
+                        s.end
+                    }
+                    _ => self.gust(start, t0),
+                };
                 let s = GustSpan {
                     slot,
                     start,
                     velocity: v,
-                    begin: self.gust(start, t0),
+                    begin,
                     end: self.gust(start + v * GUST_SPAN_S, t0 + GUST_SPAN_S),
                 };
                 self.span.set(Some(s));
@@ -540,6 +554,31 @@ mod tests {
             checked += 1;
         }
         assert_eq!(checked, 40_000);
+    }
+
+    #[test]
+    fn a_span_continuing_the_path_starts_from_the_previous_end_and_a_jump_starts_afresh() {
+        let wind = Wind::new(Beaufort::Strong, 5);
+        let (v, dt) = (DVec3::new(4.0, -0.5, 1.0), 1e-3);
+        let p0 = DVec3::new(0.3, 1.5, -0.2);
+        let t_start = 200.0 * GUST_SPAN_S;
+        let mut checked = 0;
+        // Along a straight path the continued spans' begins are the field at their start.
+        for n in 0..300 {
+            let t = t_start + n as f64 * dt;
+            let sample = wind.sample(p0 + v * (t - t_start), v, t, dt);
+            if n % 10 == 0 {
+                let exact = wind.at(p0 + v * (t - t_start), t);
+                assert!((sample.now - exact).length() < 1e-9, "step {n}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 30);
+        // A jump of 5 mm (a bounce) at a span boundary: evaluated afresh there.
+        let t = t_start + 0.3;
+        let jumped = p0 + v * 0.3 + DVec3::Y * 5e-3;
+        let sample = wind.sample(jumped, v, t, dt);
+        assert!((sample.now - wind.at(jumped, t)).length() < 1e-12);
     }
 
     #[test]
