@@ -1,11 +1,29 @@
 //! Renders the pictures in the README from the built files in out/ (run `florigen build` first):
-//! `cargo run --release --example readme_images`. Writes docs/*.png.
+//! `cargo run --release --example readme_images`. Writes docs/*.png. The whole-plant pictures of
+//! the species with several flowers come from their tables in species/whole-plant/, built with
+//! `florigen build species/whole-plant/*.json -o out/whole-plant` (not bundled yet: see the
+//! README's "The five plants").
 use florigen::gltf_reader;
-use florigen::preview::{clip_bounds, contact_sheet, render, Camera, PreviewOptions};
+use florigen::preview::{contact_sheet, render, view_bounds, Camera, PreviewOptions};
 use image::RgbImage;
 use std::path::Path;
 
 const SPECIES: [&str; 5] = ["tulip", "lily", "gardenia", "lotus", "orchid"];
+
+/// Camera azimuth of each whole-plant picture, degrees from +Z (the orchid's flowers face +Z).
+const PLANT_AZIMUTH_DEG: [f32; 5] = [25.0, 25.0, 25.0, 25.0, 25.0];
+
+/// When each whole-plant picture is taken in `lifecycle`, as a fraction of the bloom clip's
+/// length: at its end every flower that opens is open and the leaves are mature; the gardenia a
+/// little earlier, its three flowers at three stages (open, opening, bud).
+const PLANT_TIME_OF_BLOOM: [f32; 5] = [1.0, 1.0, 0.65, 1.0, 1.0];
+
+/// The species whose table stands the plant in water (`"ground": "water"`): the pond surface is
+/// drawn at y = 0.
+const STANDS_IN_WATER: [&str; 1] = ["lotus"];
+
+/// The species whose whole-plant picture is drawn from out/whole-plant/<species>.glb.
+const WHOLE_PLANT_TABLES: [&str; 3] = ["lily", "gardenia", "orchid"];
 
 fn main() {
     std::fs::create_dir_all("docs").unwrap();
@@ -13,28 +31,60 @@ fn main() {
         width: 300,
         height: 420,
         supersample: 3,
+        face_flower: false,
         ..Default::default()
     };
     let mut plants = RgbImage::new(tile.width * 5, tile.height);
     for (k, name) in SPECIES.iter().enumerate() {
-        let asset = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
+        let bundled = gltf_reader::load(Path::new(&format!("out/{name}.glb"))).unwrap();
+        let asset = if WHOLE_PLANT_TABLES.contains(name) {
+            gltf_reader::load(Path::new(&format!("out/whole-plant/{name}.glb"))).unwrap()
+        } else {
+            bundled.clone()
+        };
         let bloom = asset.clip("bloom").unwrap();
-        let (min, max) = clip_bounds(&asset, Some(bloom), 2, None);
-        let img = render(
-            &asset,
-            Some(bloom),
-            bloom.duration(),
-            &Camera::framing(min, max, &tile),
-            &tile,
+        // The whole plant as it stands in `lifecycle` (in `bloom` the leaves keep their young
+        // default pose).
+        let lifecycle = asset.clip("lifecycle").unwrap();
+        let t = bloom.duration() * PLANT_TIME_OF_BLOOM[k];
+        let whole = |opts: &PreviewOptions| {
+            let (min, max) = view_bounds(&asset, Some(lifecycle), &[t], None);
+            render(
+                &asset,
+                Some(lifecycle),
+                t,
+                &Camera::framing(min, max, opts),
+                opts,
+            )
+        };
+        let opts = PreviewOptions {
+            azimuth_deg: PLANT_AZIMUTH_DEG[k],
+            water: STANDS_IN_WATER.contains(name),
+            ..tile
+        };
+        image::imageops::replace(
+            &mut plants,
+            &whole(&opts),
+            (k as u32 * tile.width) as i64,
+            0,
         );
-        image::imageops::replace(&mut plants, &img, (k as u32 * tile.width) as i64, 0);
+        let single = PreviewOptions {
+            width: 480,
+            height: 600,
+            ..opts
+        };
+        whole(&single)
+            .save(format!("docs/plant-{name}.png"))
+            .unwrap();
         let strip = PreviewOptions {
             width: 200,
             height: 200,
             supersample: 3,
             ..Default::default()
         };
-        contact_sheet(&asset, Some(bloom), 6, 6, asset.node("flower"), &strip)
+        // One flower's opening: the only one, or of several the first to open.
+        let flower = bundled.node("flower").or_else(|| bundled.node("flower.0"));
+        contact_sheet(&bundled, bundled.clip("bloom"), 6, 6, flower, &strip)
             .save(format!("docs/bloom-{name}.png"))
             .unwrap();
     }
