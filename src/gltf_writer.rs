@@ -197,6 +197,9 @@ enum Data<'a> {
     U32(&'a [u32]),
     /// Values in [−1, 1] stored as normalized signed 16-bit integers.
     I16Normalized(&'a [f32]),
+    /// Values in [0, 1] stored as normalized unsigned 16-bit integers (core glTF allows them
+    /// for texture coordinates and animated rotations and weights).
+    U16Normalized(&'a [f32]),
     /// Vec3s in [−1, 1] as normalized signed bytes, each padded to 4 (KHR_mesh_quantization);
     /// `unit` vectors go through meshopt's OCTAHEDRAL filter.
     I8Normalized {
@@ -242,6 +245,7 @@ impl Writer {
         use json::accessor::ComponentType;
         let width = kind.multiplicity();
         let data_filter = matches!(data, Data::I8Normalized { unit: true, .. });
+        let unsigned = matches!(data, Data::U16Normalized(_));
         let (bytes, component, count, values): (Vec<u8>, ComponentType, usize, Vec<f64>) =
             match data {
                 Data::F32(v) => {
@@ -287,6 +291,19 @@ impl Writer {
                         values,
                     )
                 }
+                Data::U16Normalized(v) => {
+                    if v.iter().any(|x| !x.is_finite()) {
+                        return Err(WriteError::NotFinite(what.to_string()));
+                    }
+                    let ints: Vec<u16> = v.iter().map(|&x| quantise_u16(x)).collect();
+                    let values = ints.iter().map(|&i| i as f64 / 65535.0).collect();
+                    (
+                        ints.iter().flat_map(|x| x.to_le_bytes()).collect(),
+                        ComponentType::U16,
+                        v.len() / width,
+                        values,
+                    )
+                }
                 Data::I8Normalized { values: v, .. } => {
                     let bytes = v
                         .chunks_exact(3)
@@ -298,7 +315,7 @@ impl Writer {
                     (bytes, ComponentType::I8, v.len() / 3, Vec::new())
                 }
             };
-        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8);
+        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8) || unsigned;
         let key = AccessorKey {
             bytes,
             component: component.as_gl_enum(),
@@ -565,8 +582,15 @@ impl Writer {
             // Texture coordinates only where a texture reads them (unused data is flagged).
             if scene.materials[mesh.material].texture.is_some() {
                 let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
+                // Normalized u16 where every coordinate lies in [0, 1] (1/65535 of the
+                // texture, under a texel of the largest image), half the bytes of f32.
+                let data = if uvs.iter().all(|u| (0.0..=1.0).contains(u)) {
+                    Data::U16Normalized(&uvs)
+                } else {
+                    Data::F32(&uvs)
+                };
                 let uv = self.accessor(
-                    Data::F32(&uvs),
+                    data,
                     json::accessor::Type::Vec2,
                     Some(json::buffer::Target::ArrayBuffer),
                     false,
@@ -831,25 +855,34 @@ fn quantise_i16(x: f32) -> i16 {
     (x.clamp(-1.0, 1.0) * 32767.0).round() as i16
 }
 
+/// Rounds a value in [0, 1] to a normalized u16 (glTF: f = c / 65535).
+fn quantise_u16(x: f32) -> u16 {
+    (x.clamp(0.0, 1.0) * 65535.0).round() as u16
+}
+
 /// A unit quaternion whose normalized-i16 rounding is as close to unit length as ±1 step per
 /// component can make it (plain rounding can miss by 3·10⁻⁵; clients and tests expect unit
 /// rotations to 10⁻⁵), returned as the f32 values that round to exactly those integers.
 fn unit_i16_quaternion(q: [f32; 4]) -> [f32; 4] {
     let rounded = q.map(quantise_i16);
-    let length_error = |c: [i32; 4]| {
-        let sum: f64 = c.iter().map(|&v| (v as f64 / 32767.0).powi(2)).sum();
+    // Each component's three candidates (−1, 0, +1 step) and their squares, computed once:
+    // the 81 combinations then cost four additions and a square root each.
+    let options: [[i32; 3]; 4] =
+        rounded.map(|r| [-1, 0, 1].map(|d| (r as i32 + d).clamp(-32767, 32767)));
+    let squares = options.map(|o| o.map(|v| (v as f64 / 32767.0).powi(2)));
+    let length_error = |d: [usize; 4]| {
+        let sum: f64 = (0..4).map(|k| squares[k][d[k]]).sum();
         (sum.sqrt() - 1.0).abs()
     };
-    let mut best = rounded.map(i32::from);
+    let (mut best, mut best_error) = ([1; 4], length_error([1; 4]));
     for nudge in 0..81 {
-        let step = [nudge % 3, nudge / 3 % 3, nudge / 9 % 3, nudge / 27].map(|d| d - 1);
-        let candidate: [i32; 4] =
-            [0, 1, 2, 3].map(|k| (rounded[k] as i32 + step[k]).clamp(-32767, 32767));
-        if length_error(candidate) < length_error(best) {
-            best = candidate;
+        let d = [nudge % 3, nudge / 3 % 3, nudge / 9 % 3, nudge / 27];
+        let error = length_error(d);
+        if error < best_error {
+            (best, best_error) = (d, error);
         }
     }
-    best.map(|v| v as f32 / 32767.0)
+    [0, 1, 2, 3].map(|k| options[k][best[k]] as f32 / 32767.0)
 }
 
 /// A track has keys, and one value (or one group of weights) per key.

@@ -141,6 +141,8 @@ pub struct Wind {
     /// A uniform velocity added everywhere, m/s (zero for the Beaufort winds).
     pub uniform: DVec3,
     modes: Vec<Mode>,
+    /// The same modes by component (structure of arrays), as `gust` reads them.
+    field: ModeField,
     /// The span of the path last sampled (`sample`): one petal at a time samples a wind.
     span: Cell<Option<GustSpan>>,
 }
@@ -195,10 +197,12 @@ impl Wind {
             eddy_lifetime_s: length / sigma.max(DVec3::splat(1e-12)),
             uniform: DVec3::ZERO,
             modes: Vec::new(),
+            field: ModeField::default(),
             span: Cell::new(None),
         };
         if u_star > 0.0 {
             wind.modes = wind.draw_modes(seed);
+            wind.field = ModeField::of(&wind.modes);
         }
         wind
     }
@@ -239,9 +243,20 @@ impl Wind {
     /// The turbulent velocity field (before the near-ground scaling) at a world point and
     /// time, m/s: one cosine per mode.
     pub fn gust(&self, p: DVec3, t: f64) -> DVec3 {
+        let f = &self.field;
         let mut value = DVec3::ZERO;
-        for m in &self.modes {
-            value += m.amplitude * cos(m.k.dot(p) + m.nu * t + m.phase);
+        // The cosines in chunks of eight, in mode order, each mode's term added in turn: the
+        // same sum as one mode at a time, from flat arrays the compiler can keep in registers.
+        let mut cosines = [0.0f64; 8];
+        for start in (0..f.nu.len()).step_by(8) {
+            let end = (start + 8).min(f.nu.len());
+            for (j, c) in cosines[..end - start].iter_mut().enumerate() {
+                let i = start + j;
+                *c = cos(f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z + f.nu[i] * t + f.phase[i]);
+            }
+            for (j, c) in cosines[..end - start].iter().enumerate() {
+                value += f.amplitude[start + j] * *c;
+            }
         }
         value
     }
@@ -257,9 +272,10 @@ impl Wind {
     /// `p + v·dt` at `t + dt`, and the wind over the body's height at `t` (the turbulence of
     /// its centre spread over it with the mean profile). The turbulence is evaluated at the
     /// ends of spans of [`GUST_SPAN_S`] along the body's path and interpolated linearly
-    /// between them (two evaluations per span, not two per substep), as the former gust
-    /// history was; a body that leaves the predicted path by more than
-    /// [`GUST_PATH_TOLERANCE_M`] (another petal, a bounce) starts a new span.
+    /// between them (one evaluation per span, not two per substep: a span that continues the
+    /// previous one's path starts from its end), as the former gust history was; a body that
+    /// leaves the predicted path by more than [`GUST_PATH_TOLERANCE_M`] (another petal, a
+    /// bounce) starts a new span from a fresh evaluation.
     pub fn sample(&self, p: DVec3, v: DVec3, t: f64, dt: f64) -> WindSample {
         let (gust, rate) = self.gust_along_path(p, v, t);
         let column = self.column_with(gust);
@@ -287,13 +303,26 @@ impl Wind {
             {
                 s
             }
-            _ => {
+            previous => {
                 let start = p - v * (t - t0);
+                // One evaluation per span, not two: where the body is still on the path the
+                // previous span predicted (within the same tolerance as inside a span), that
+                // span's end is this one's begin.
+                let begin = match previous {
+                    Some(s)
+                        if s.slot + 1.0 == slot
+                            && (s.start + s.velocity * GUST_SPAN_S - start).length()
+                                < GUST_PATH_TOLERANCE_M =>
+                    {
+                        s.end
+                    }
+                    _ => self.gust(start, t0),
+                };
                 let s = GustSpan {
                     slot,
                     start,
                     velocity: v,
-                    begin: self.gust(start, t0),
+                    begin,
                     end: self.gust(start + v * GUST_SPAN_S, t0 + GUST_SPAN_S),
                 };
                 self.span.set(Some(s));
@@ -366,17 +395,57 @@ impl Wind {
     }
 }
 
-/// cos θ from [`sin_cos`].
+/// The modes of a field by component, for [`Wind::gust`].
+#[derive(Clone, Debug, Default)]
+struct ModeField {
+    kx: Vec<f64>,
+    ky: Vec<f64>,
+    kz: Vec<f64>,
+    nu: Vec<f64>,
+    phase: Vec<f64>,
+    amplitude: Vec<DVec3>,
+}
+
+impl ModeField {
+    fn of(modes: &[Mode]) -> ModeField {
+        ModeField {
+            kx: modes.iter().map(|m| m.k.x).collect(),
+            ky: modes.iter().map(|m| m.k.y).collect(),
+            kz: modes.iter().map(|m| m.k.z).collect(),
+            nu: modes.iter().map(|m| m.nu).collect(),
+            phase: modes.iter().map(|m| m.phase).collect(),
+            amplitude: modes.iter().map(|m| m.amplitude).collect(),
+        }
+    }
+}
+
+/// cos θ, the same number as [`sin_cos`]'s, with the quadrant chosen without a branch.
 #[inline]
 fn cos(theta: f64) -> f64 {
-    sin_cos(theta).1
+    let q = crate::fastmath::round(theta * std::f64::consts::FRAC_2_PI);
+    let x = theta - q * std::f64::consts::FRAC_PI_2;
+    let x2 = x * x;
+    let s =
+        x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 / 362_880.0))));
+    let c = 1.0
+        + x2 * (-0.5
+            + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 - x2 / 3_628_800.0))));
+    let quadrant = q as i64;
+    let v = if quadrant & 1 == 0 { c } else { s };
+    // Quadrants 1 and 2 negate.
+    if (quadrant + 1) & 2 == 0 {
+        v
+    } else {
+        -v
+    }
 }
 
 /// sin θ and cos θ to ~1e-9, from a quarter-turn reduction and Taylor polynomials on
-/// [−π/4, π/4]: several times cheaper than the library's, and deterministic.
-#[inline]
+/// [−π/4, π/4]: several times cheaper than the library's, and deterministic. (The field needs
+/// only [`cos`]; this is its reference in the tests.)
+#[cfg(test)]
 fn sin_cos(theta: f64) -> (f64, f64) {
-    let q = (theta * std::f64::consts::FRAC_2_PI).round();
+    let q = crate::fastmath::round(theta * std::f64::consts::FRAC_2_PI);
     let x = theta - q * std::f64::consts::FRAC_PI_2;
     let x2 = x * x;
     let s =
@@ -485,6 +554,42 @@ mod tests {
             checked += 1;
         }
         assert_eq!(checked, 40_000);
+    }
+
+    #[test]
+    fn a_span_continuing_the_path_starts_from_the_previous_end_and_a_jump_starts_afresh() {
+        let wind = Wind::new(Beaufort::Strong, 5);
+        let (v, dt) = (DVec3::new(4.0, -0.5, 1.0), 1e-3);
+        let p0 = DVec3::new(0.3, 1.5, -0.2);
+        let t_start = 200.0 * GUST_SPAN_S;
+        let mut checked = 0;
+        // Along a straight path the continued spans' begins are the field at their start.
+        for n in 0..300 {
+            let t = t_start + n as f64 * dt;
+            let sample = wind.sample(p0 + v * (t - t_start), v, t, dt);
+            if n % 10 == 0 {
+                let exact = wind.at(p0 + v * (t - t_start), t);
+                assert!((sample.now - exact).length() < 1e-9, "step {n}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 30);
+        // A jump of 5 mm (a bounce) at a span boundary: evaluated afresh there.
+        let t = t_start + 0.3;
+        let jumped = p0 + v * 0.3 + DVec3::Y * 5e-3;
+        let sample = wind.sample(jumped, v, t, dt);
+        assert!((sample.now - wind.at(jumped, t)).length() < 1e-12);
+    }
+
+    #[test]
+    fn the_branchless_cosine_is_the_quadrant_cosine() {
+        let mut checked = 0;
+        for k in -200_000..200_000 {
+            let theta = k as f64 * 0.00731 + (k as f64).powi(3) * 1e-9;
+            assert_eq!(cos(theta).to_bits(), sin_cos(theta).1.to_bits(), "{theta}");
+            checked += 1;
+        }
+        assert_eq!(checked, 400_000);
     }
 
     #[test]
