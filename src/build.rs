@@ -57,6 +57,8 @@ pub struct BuildConfig {
     /// Individuals drawn from the tables' ranges instead of each table's typical plant
     /// (`--variants`, `--seed`); None = one typical plant per species, `<name>.glb`.
     pub population: Option<Population>,
+    /// One node and mesh per part (default) or one skinned mesh per material (`--layout`).
+    pub layout: crate::layout::Layout,
 }
 
 /// Which individuals of each species to build: seeds `first_seed`, `first_seed + 1`, … (`count`
@@ -88,6 +90,7 @@ impl Default for BuildConfig {
             jobs: default_jobs(),
             write: Default::default(),
             population: None,
+            layout: crate::layout::Layout::default(),
         }
     }
 }
@@ -345,6 +348,12 @@ pub fn plant_scene(
     clips.push(lifecycle(table, &bloom, chosen));
     let reports = falls.iter().map(fall::report).collect();
     scene.clips = clips;
+    let scene = timings
+        .time("layout", || config.layout.apply(scene))
+        .map_err(|e| GeometryError {
+            field: "--layout".into(),
+            message: e.to_string(),
+        })?;
     Ok((scene, reports, timings))
 }
 

@@ -90,6 +90,7 @@ pub fn to_glb_with(scene: &Scene, options: &WriteOptions) -> Result<Vec<u8>, Wri
     w.write_materials(scene);
     w.write_meshes(scene)?;
     w.write_nodes(scene)?;
+    w.write_skins(scene)?;
     w.write_animations(scene)?;
     let roots = scene
         .roots
@@ -261,7 +262,7 @@ impl Writer {
                     (
                         v.iter().flat_map(|x| x.to_le_bytes()).collect(),
                         ComponentType::U16,
-                        v.len(),
+                        v.len() / width,
                         values,
                     )
                 }
@@ -574,6 +575,9 @@ impl Writer {
                 )?;
                 attributes.insert(Valid(Semantic::TexCoords(0)), uv);
             }
+            if !mesh.skinning.is_empty() {
+                self.write_skinning(mesh, &mut attributes)?;
+            }
             let element = Some(json::buffer::Target::ElementArrayBuffer);
             let indices = if s.positions.len() <= u16::MAX as usize {
                 let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
@@ -654,7 +658,85 @@ impl Writer {
                     })
                     .map(|_| n.weights.clone()),
                 extras: n.extras.as_ref().and_then(raw),
+                skin: n.skin.map(|k| json::Index::new(k as u32)),
                 ..Default::default()
+            });
+        }
+        Ok(())
+    }
+
+    /// JOINTS_0 (unsigned shorts) and WEIGHTS_0 (floats, each vertex's summing to 1).
+    fn write_skinning(
+        &mut self,
+        mesh: &crate::scene::Mesh,
+        attributes: &mut BTreeMap<
+            json::validation::Checked<json::mesh::Semantic>,
+            json::Index<json::Accessor>,
+        >,
+    ) -> Result<(), WriteError> {
+        use json::mesh::Semantic;
+        let what = |part: &str| format!("mesh {} {part}", mesh.name);
+        if mesh.skinning.len() != mesh.surface.positions.len() {
+            return Err(WriteError::Inconsistent(what(
+                "skinning: one entry per vertex",
+            )));
+        }
+        let joints: Vec<u16> = mesh.skinning.iter().flat_map(|s| s.joints).collect();
+        let weights: Vec<f32> = mesh.skinning.iter().flat_map(|s| s.weights).collect();
+        let array = Some(json::buffer::Target::ArrayBuffer);
+        let j = self.accessor(
+            Data::U16(&joints),
+            json::accessor::Type::Vec4,
+            array,
+            false,
+            &what("JOINTS_0"),
+        )?;
+        let w = self.accessor(
+            Data::F32(&weights),
+            json::accessor::Type::Vec4,
+            array,
+            false,
+            &what("WEIGHTS_0"),
+        )?;
+        attributes.insert(Valid(Semantic::Joints(0)), j);
+        attributes.insert(Valid(Semantic::Weights(0)), w);
+        Ok(())
+    }
+
+    /// Skins: joint nodes and inverse bind matrices (MAT4 floats, column-major).
+    fn write_skins(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        for skin in &scene.skins {
+            let what = format!("skin {}", skin.name);
+            if skin.joints.len() != skin.inverse_bind.len()
+                || skin.joints.iter().any(|&j| j >= scene.nodes.len())
+            {
+                return Err(WriteError::Inconsistent(format!(
+                    "{what}: one inverse bind matrix per joint, joints among the nodes"
+                )));
+            }
+            let flat: Vec<f32> = skin
+                .inverse_bind
+                .iter()
+                .flat_map(|m| m.to_cols_array())
+                .collect();
+            let ibm = self.accessor(
+                Data::F32(&flat),
+                json::accessor::Type::Mat4,
+                None,
+                false,
+                &what,
+            )?;
+            self.root.push(json::Skin {
+                inverse_bind_matrices: Some(ibm),
+                joints: skin
+                    .joints
+                    .iter()
+                    .map(|&j| json::Index::new(j as u32))
+                    .collect(),
+                name: Some(skin.name.clone()),
+                skeleton: None,
+                extensions: None,
+                extras: None,
             });
         }
         Ok(())
@@ -954,6 +1036,7 @@ mod tests {
             children,
             weights: if mesh.is_some() { vec![0.0] } else { vec![] },
             extras: None,
+            skin: None,
         };
         Scene {
             name: "test".into(),
@@ -965,6 +1048,7 @@ mod tests {
                 targets: vec![target],
                 material: 0,
                 tangents: vec![],
+                skinning: vec![],
             }],
             materials: vec![Material {
                 name: "petal".into(),
@@ -976,6 +1060,7 @@ mod tests {
                 optics: None,
             }],
             textures: vec![],
+            skins: vec![],
             clips: vec![Clip {
                 name: "bloom".into(),
                 tracks: vec![

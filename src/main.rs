@@ -52,6 +52,12 @@ enum Command {
         /// core metallic-roughness only. Normal maps are core glTF and kept in both.
         #[arg(long, default_value = "extended", value_parser = ["extended", "core"])]
         materials: String,
+        /// Layout: `nodes` gives every part its own node and mesh moved by TRS channels (the
+        /// README's node tree); `skinned` writes one skinned mesh per material for the whole
+        /// plant, every part a joint, the same clips as joint animation (fewest draw calls;
+        /// what Unreal imports animated).
+        #[arg(long, default_value = "nodes", value_parser = ["nodes", "skinned"])]
+        layout: String,
         /// Tessellation intervals along each petal and leaf, 2..=256 (base and tip are single
         /// points, so one interval would hold no triangle).
         #[arg(long, default_value_t = Resolution::default().nu as u16,
@@ -166,6 +172,7 @@ fn main() -> ExitCode {
             timings,
             wind,
             materials,
+            layout,
             resolution_u,
             resolution_v,
             jobs,
@@ -186,6 +193,8 @@ fn main() -> ExitCode {
                 lifecycle_wind: florigen::physics::Beaufort::from_name(&wind)
                     .expect("clap checked the name"),
                 materials: MaterialMode::from_name(&materials).expect("clap checked the name"),
+                layout: florigen::layout::Layout::from_name(&layout)
+                    .expect("clap checked the name"),
                 jobs: jobs.map_or_else(build::default_jobs, usize::from),
                 write: {
                     let textures = florigen::texture::Encoding {

@@ -63,3 +63,9 @@ pub fn pedicel(flower: Option<usize>) -> String {
 pub fn petiole(i: usize) -> String {
     format!("petiole.{i}")
 }
+
+/// The node of the skinned layout's merged mesh for material `part` (`stem`, `petal.0`,
+/// `leaf.spring`, …): `mesh.<part>`, never a part's own name.
+pub fn skinned_mesh(part: &str) -> String {
+    format!("mesh.{part}")
+}

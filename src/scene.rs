@@ -24,6 +24,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub clips: Vec<Clip>,
+    /// Skeletons of skinned meshes.
+    pub skins: Vec<Skin>,
     /// Facts about the plant for scripts (species, sources), stored as scene extras.
     pub extras: serde_json::Value,
 }
@@ -40,6 +42,24 @@ pub struct Node {
     /// Default morph weights (one per target of the mesh), empty if unmorphed.
     pub weights: Vec<f32>,
     pub extras: Option<serde_json::Value>,
+    /// The skin that deforms this node's mesh (then the node must be a root without a
+    /// transform of its own: a skinned mesh ignores its node's transform).
+    pub skin: Option<usize>,
+}
+
+/// A skeleton: joint nodes and each joint's inverse bind matrix (world → joint at rest).
+#[derive(Clone, Debug)]
+pub struct Skin {
+    pub name: String,
+    pub joints: Vec<usize>,
+    pub inverse_bind: Vec<glam::Mat4>,
+}
+
+/// Up to four joints (indices into the skin's joint list) and their weights (summing to 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexSkin {
+    pub joints: [u16; 4],
+    pub weights: [f32; 4],
 }
 
 /// A mesh: the base shape and morph targets stored as differences from it.
@@ -53,6 +73,8 @@ pub struct Mesh {
     /// a normal map, else empty. Targets do not morph them: the veins' relief is small, and the
     /// normal deltas already turn the frame's main axis.
     pub tangents: Vec<glam::Vec4>,
+    /// Per vertex, its joints and weights if the mesh is skinned, else empty.
+    pub skinning: Vec<VertexSkin>,
 }
 
 #[derive(Clone, Debug)]
@@ -158,6 +180,7 @@ fn node(placement: &Placement) -> Node {
         children: Vec::new(),
         weights: Vec::new(),
         extras: None,
+        skin: None,
     }
 }
 
@@ -180,6 +203,7 @@ pub fn compose(
         materials: Vec::new(),
         textures: Vec::new(),
         clips,
+        skins: Vec::new(),
         extras: serde_json::json!({
             "species": name,
             "common_name": table.common_name,
@@ -560,6 +584,7 @@ impl Scene {
             targets,
             material,
             tangents,
+            skinning: Vec::new(),
         });
         self.meshes.len() - 1
     }
