@@ -174,6 +174,26 @@ struct Writer {
     /// Accessors already written, by their exact bytes and layout: identical data (the leaf
     /// stage meshes share geometry and targets) is stored once and referenced again.
     written: HashMap<AccessorKey, json::Index<json::Accessor>>,
+    /// Sparse accessors already written, by length, rows, values and bounds.
+    sparse_written: HashMap<SparseKey, json::Index<json::Accessor>>,
+    /// The zero base view of sparse vec3 accessors, by element count.
+    zero_views: HashMap<usize, json::Index<json::buffer::View>>,
+    /// Views of sparse row indices already written, by their bytes.
+    sparse_index_views: HashMap<Vec<u8>, json::Index<json::buffer::View>>,
+}
+
+type SparseKey = (usize, Vec<u8>, Vec<u8>, bool);
+
+/// The rows where a morph target's position or normal deltas are not zero, if so few that a
+/// sparse accessor is smaller (fewer than a third of the vertices; a part's own target in the
+/// skinned layout's merged mesh), and at least one (a sparse accessor needs one).
+fn sparse_rows(positions: &[Vec3], normals: &[Vec3]) -> Option<Vec<u32>> {
+    let rows: Vec<u32> = (0..positions.len())
+        .filter(|&k| positions[k] != Vec3::ZERO || normals.get(k).is_some_and(|n| *n != Vec3::ZERO))
+        .map(|k| k as u32)
+        .collect();
+    (!rows.is_empty() && rows.len() * 3 < positions.len() && normals.len() == positions.len())
+        .then_some(rows)
 }
 
 #[derive(PartialEq, Eq, Hash)]
@@ -450,6 +470,100 @@ impl Writer {
         )
     }
 
+    /// A vec3 accessor of `v` stored sparse: a base view of zeros (one per length, shared; a
+    /// real view, as some loaders mishandle sparse accessors without one) overridden at `rows`
+    /// (strictly increasing u32 indices) by their f32 values. Bounds, if asked, are over every
+    /// element, zeros included. Identical data is written once.
+    fn sparse_vec3s(
+        &mut self,
+        v: &[Vec3],
+        rows: &[u32],
+        bounds: bool,
+    ) -> Result<json::Index<json::Accessor>, WriteError> {
+        use json::accessor::{sparse, ComponentType, GenericComponentType, IndexComponentType};
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(WriteError::NotFinite("sparse morph target".into()));
+        }
+        let values: Vec<u8> = rows
+            .iter()
+            .flat_map(|&r| v[r as usize].to_array())
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        let indices: Vec<u8> = rows.iter().flat_map(|r| r.to_le_bytes()).collect();
+        let key = (v.len(), indices.clone(), values.clone(), bounds);
+        if let Some(&index) = self.sparse_written.get(&key) {
+            return Ok(index);
+        }
+        let base = match self.zero_views.get(&v.len()) {
+            Some(&view) => view,
+            None => {
+                let zeros = vec![0u8; v.len() * 12];
+                let role = ViewRole::Attributes {
+                    stride: 12,
+                    filter: compress::Filter::None,
+                };
+                let view = self.view(&zeros, Some(json::buffer::Target::ArrayBuffer), role);
+                // Several accessors share it: the validator then wants the stride said.
+                self.root.buffer_views[view.value()].byte_stride = Some(json::buffer::Stride(12));
+                self.zero_views.insert(v.len(), view);
+                view
+            }
+        };
+        let plain = |stride| ViewRole::Attributes {
+            stride,
+            filter: compress::Filter::None,
+        };
+        // Positions and normals of one target share their rows: one index view for both.
+        let index_view = match self.sparse_index_views.get(&indices) {
+            Some(&view) => view,
+            None => {
+                let view = self.view(&indices, None, plain(4));
+                self.sparse_index_views.insert(indices.clone(), view);
+                view
+            }
+        };
+        let value_view = self.view(&values, None, plain(12));
+        let (min, max) = if bounds {
+            let all: Vec<f64> = v.iter().flat_map(|x| x.to_array()).map(f64::from).collect();
+            component_bounds(&all, 3)
+        } else {
+            (None, None)
+        };
+        let index = self.root.push(json::Accessor {
+            buffer_view: Some(base),
+            byte_offset: None,
+            count: USize64(v.len() as u64),
+            component_type: Valid(GenericComponentType(ComponentType::F32)),
+            extensions: None,
+            extras: None,
+            type_: Valid(json::accessor::Type::Vec3),
+            min,
+            max,
+            name: None,
+            normalized: false,
+            sparse: Some(sparse::Sparse {
+                count: USize64(rows.len() as u64),
+                indices: sparse::Indices {
+                    buffer_view: index_view,
+                    byte_offset: USize64(0),
+                    component_type: Valid(IndexComponentType(ComponentType::U32)),
+                    extensions: None,
+                    extras: None,
+                },
+                values: sparse::Values {
+                    buffer_view: value_view,
+                    byte_offset: USize64(0),
+                    extensions: None,
+                    extras: None,
+                },
+                extensions: None,
+                extras: None,
+            }),
+        });
+        self.sparse_written.insert(key, index);
+        Ok(index)
+    }
+
     fn write_textures(&mut self, scene: &Scene) -> Result<(), WriteError> {
         if scene.textures.is_empty() {
             return Ok(());
@@ -599,9 +713,20 @@ impl Writer {
             };
             let mut targets = Vec::new();
             for t in &mesh.targets {
+                let (positions, normals) = match sparse_rows(&t.position_deltas, &t.normal_deltas)
+                {
+                    Some(rows) => (
+                        self.sparse_vec3s(&t.position_deltas, &rows, true)?,
+                        self.sparse_vec3s(&t.normal_deltas, &rows, false)?,
+                    ),
+                    None => (
+                        self.vec3s(&t.position_deltas, true, &what(&t.name))?,
+                        self.normals(&t.normal_deltas, false, &what(&t.name))?,
+                    ),
+                };
                 targets.push(json::mesh::MorphTarget {
-                    positions: Some(self.vec3s(&t.position_deltas, true, &what(&t.name))?),
-                    normals: Some(self.normals(&t.normal_deltas, false, &what(&t.name))?),
+                    positions: Some(positions),
+                    normals: Some(normals),
                     tangents: None,
                 });
             }

@@ -410,6 +410,29 @@ fn all_finite(what: &str, values: impl IntoIterator<Item = f32>) -> Result<(), S
     }
 }
 
+/// What an accessor stores, keyed so that shared data counts once: a dense accessor its
+/// elements (key: the accessor), a sparse one its base view (shared zeros, key: the view) and
+/// its indices and values (keys: their views).
+fn stored_bytes(a: &gltf::Accessor) -> Vec<((u8, usize), usize)> {
+    let Some(sparse) = a.sparse() else {
+        return vec![((0, a.index()), a.count() * a.size())];
+    };
+    let base = a.view().map(|v| ((1, v.index()), v.length()));
+    let indices = sparse.indices();
+    let index_size = match indices.index_type() {
+        gltf::accessor::sparse::IndexType::U8 => 1,
+        gltf::accessor::sparse::IndexType::U16 => 2,
+        gltf::accessor::sparse::IndexType::U32 => 4,
+    };
+    let rows = sparse.count();
+    base.into_iter()
+        .chain([
+            ((1, indices.view().index()), rows * index_size),
+            ((1, sparse.values().view().index()), rows * a.size()),
+        ])
+        .collect()
+}
+
 fn read_meshes(
     doc: &gltf::Document,
     buffers: &[gltf::buffer::Data],
@@ -422,7 +445,7 @@ fn read_meshes(
             let at = format!("meshes[{}].primitives[{}]", mesh.index(), prim.index());
             primitives.push(read_primitive(&at, &prim, buffers)?);
             for a in primitive_accessors(&prim) {
-                geometry_accessors.insert(a.index(), a.count() * a.size());
+                geometry_accessors.extend(stored_bytes(&a));
             }
         }
         let counts: Vec<usize> = primitives.iter().map(|p| p.targets.len()).collect();
