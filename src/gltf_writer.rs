@@ -713,8 +713,7 @@ impl Writer {
             };
             let mut targets = Vec::new();
             for t in &mesh.targets {
-                let (positions, normals) = match sparse_rows(&t.position_deltas, &t.normal_deltas)
-                {
+                let (positions, normals) = match sparse_rows(&t.position_deltas, &t.normal_deltas) {
                     Some(rows) => (
                         self.sparse_vec3s(&t.position_deltas, &rows, true)?,
                         self.sparse_vec3s(&t.normal_deltas, &rows, false)?,

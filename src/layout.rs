@@ -62,7 +62,9 @@ impl Layout {
 /// Why a scene could not be laid out as one skin (each names the node or clip).
 #[derive(Debug, thiserror::Error)]
 pub enum LayoutError {
-    #[error("skinned layout: the scene has {0} roots besides skinned meshes; one skin needs one tree")]
+    #[error(
+        "skinned layout: the scene has {0} roots besides skinned meshes; one skin needs one tree"
+    )]
     Roots(usize),
     #[error("skinned layout: skinned mesh node {0} has children")]
     SkinnedWithChildren(String),
@@ -70,7 +72,9 @@ pub enum LayoutError {
     BindPose { mesh: String, joint: String },
     #[error("skinned layout: clip {clip}: {node} has two weight tracks")]
     TwoWeightTracks { clip: String, node: String },
-    #[error("skinned layout: clip {clip}: mesh {mesh} mixes stepped and linear weights that change")]
+    #[error(
+        "skinned layout: clip {clip}: mesh {mesh} mixes stepped and linear weights that change"
+    )]
     MixedInterpolation { clip: String, mesh: String },
     #[error("skinned layout: clip {0} animates nothing that stays")]
     EmptyClip(String),
@@ -100,22 +104,41 @@ struct Tree {
 pub fn skinned(scene: &Scene) -> Result<Scene, LayoutError> {
     let tree = Tree::of(scene)?;
     let mut out = Scene {
-        nodes: tree.kept.iter().map(|&i| joint(&scene.nodes[i], &tree)).collect(),
+        nodes: tree
+            .kept
+            .iter()
+            .map(|&i| joint(&scene.nodes[i], &tree))
+            .collect(),
         roots: Vec::new(),
         meshes: Vec::new(),
         skins: vec![skin(scene, &tree)],
         clips: Vec::new(),
         ..scene.clone()
     };
-    out.roots = scene.roots.iter().filter_map(|&r| tree.new_index[r]).collect();
+    out.roots = scene
+        .roots
+        .iter()
+        .filter_map(|&r| tree.new_index[r])
+        .collect();
     let mut merged: Vec<(usize, Vec<Part>)> = Vec::new();
     for material in 0..scene.materials.len() {
         let users: Vec<usize> = tree
             .kept
             .iter()
             .copied()
-            .chain(scene.nodes.iter().enumerate().filter(|(_, n)| n.skin.is_some()).map(|(i, _)| i))
-            .filter(|&i| scene.nodes[i].mesh.is_some_and(|m| scene.meshes[m].material == material))
+            .chain(
+                scene
+                    .nodes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, n)| n.skin.is_some())
+                    .map(|(i, _)| i),
+            )
+            .filter(|&i| {
+                scene.nodes[i]
+                    .mesh
+                    .is_some_and(|m| scene.meshes[m].material == material)
+            })
             .collect();
         if users.is_empty() {
             continue;
@@ -187,7 +210,11 @@ fn joint(node: &Node, tree: &Tree) -> Node {
         mesh: None,
         weights: Vec::new(),
         skin: None,
-        children: node.children.iter().filter_map(|&c| tree.new_index[c]).collect(),
+        children: node
+            .children
+            .iter()
+            .filter_map(|&c| tree.new_index[c])
+            .collect(),
         ..node.clone()
     }
 }
@@ -197,7 +224,11 @@ fn skin(scene: &Scene, tree: &Tree) -> Skin {
     Skin {
         name: format!("{}.skin", scene.name),
         joints: (0..tree.kept.len()).collect(),
-        inverse_bind: tree.kept.iter().map(|&i| tree.bind[i].inverse().as_mat4()).collect(),
+        inverse_bind: tree
+            .kept
+            .iter()
+            .map(|&i| tree.bind[i].inverse().as_mat4())
+            .collect(),
     }
 }
 
@@ -299,7 +330,12 @@ fn merge(
     };
     let total: usize = users
         .iter()
-        .map(|&i| scene.meshes[scene.nodes[i].mesh.expect("a user")].surface.positions.len())
+        .map(|&i| {
+            scene.meshes[scene.nodes[i].mesh.expect("a user")]
+                .surface
+                .positions
+                .len()
+        })
         .sum();
     let mut parts = Vec::new();
     for &i in users {
@@ -328,7 +364,9 @@ fn append(mesh: &mut Mesh, source: &Mesh, place: &Placing, node: &str, total: us
     mesh.surface.positions.extend(s.positions.iter().map(point));
     mesh.surface.normals.extend(s.normals.iter().map(normal));
     mesh.surface.uvs.extend_from_slice(&s.uvs);
-    mesh.surface.indices.extend(s.indices.iter().map(|&k| k + first as u32));
+    mesh.surface
+        .indices
+        .extend(s.indices.iter().map(|&k| k + first as u32));
     mesh.tangents.extend(source.tangents.iter().map(|t| {
         let xyz = vector(&t.truncate()).normalize_or_zero();
         xyz.extend(t.w)
@@ -459,13 +497,15 @@ fn merged_weights(
     if tracks.is_empty() {
         return Ok(None);
     }
-    let interpolation = joint_interpolation(&tracks).ok_or_else(|| {
-        LayoutError::MixedInterpolation {
+    let interpolation =
+        joint_interpolation(&tracks).ok_or_else(|| LayoutError::MixedInterpolation {
             clip: clip.name.clone(),
             mesh: target.to_string(),
-        }
-    })?;
-    let mut times: Vec<f32> = tracks.iter().flat_map(|t| t.times.iter().copied()).collect();
+        })?;
+    let mut times: Vec<f32> = tracks
+        .iter()
+        .flat_map(|t| t.times.iter().copied())
+        .collect();
     times.sort_by(f32::total_cmp);
     times.dedup();
     let animated = parts.iter().filter(|p| p.targets > 0);
@@ -491,12 +531,15 @@ fn merged_weights(
 /// track holds one value throughout; None if stepped changes meet linear ones.
 fn joint_interpolation(tracks: &[&Track]) -> Option<Interpolation> {
     let constant = |t: &Track| match &t.values {
-        TrackValues::Weights { per_key, values } => {
-            values.chunks(*per_key.max(&1)).all(|c| c == &values[..*per_key])
-        }
+        TrackValues::Weights { per_key, values } => values
+            .chunks(*per_key.max(&1))
+            .all(|c| c == &values[..*per_key]),
         _ => true,
     };
-    if tracks.iter().all(|t| t.interpolation == Interpolation::Step) {
+    if tracks
+        .iter()
+        .all(|t| t.interpolation == Interpolation::Step)
+    {
         return Some(Interpolation::Step);
     }
     tracks
@@ -531,4 +574,250 @@ fn sample_weights(track: &Track, t: f32) -> Vec<f32> {
         .zip(key(k + 1))
         .map(|(a, b)| a + (b - a) * s)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Surface;
+    use crate::gltf_reader::Pose;
+    use crate::scene::Material;
+    use glam::{Mat4, Quat, Vec2};
+
+    fn triangle() -> Surface {
+        Surface {
+            positions: vec![Vec3::ZERO, Vec3::X * 0.1, Vec3::Y * 0.1],
+            normals: vec![Vec3::Z; 3],
+            uvs: vec![Vec2::ZERO; 3],
+            indices: vec![0, 1, 2],
+        }
+    }
+
+    fn node(name: &str, mesh: Option<usize>, children: Vec<usize>) -> Node {
+        Node {
+            name: name.into(),
+            mesh,
+            translation: Vec3::ZERO,
+            rotation: Quat::IDENTITY,
+            scale: Vec3::ONE,
+            children,
+            weights: Vec::new(),
+            extras: None,
+            skin: None,
+        }
+    }
+
+    fn weights(target: &str, times: Vec<f32>, values: Vec<f32>, step: bool) -> Track {
+        Track {
+            target: target.into(),
+            times,
+            values: TrackValues::Weights { per_key: 1, values },
+            interpolation: if step {
+                Interpolation::Step
+            } else {
+                Interpolation::Linear
+            },
+        }
+    }
+
+    /// `root` → `a` (turned, scaled 2, a morphing triangle), `b` (hidden at scale 0 until 1 s,
+    /// the same mesh), and a stem of two joints whose skinned mesh (a root of its own) rides on
+    /// both; `a` and `b` morph on keys of their own, `b` is shown by a STEP scale track.
+    fn scene() -> Scene {
+        let target = MorphTarget {
+            name: "open".into(),
+            position_deltas: vec![Vec3::ZERO, Vec3::Z * 0.05, Vec3::Z * 0.02],
+            normal_deltas: vec![Vec3::ZERO; 3],
+        };
+        let mesh = |name: &str, targets: Vec<MorphTarget>, skinning: Vec<VertexSkin>| Mesh {
+            name: name.into(),
+            surface: triangle(),
+            targets,
+            material: 0,
+            tangents: Vec::new(),
+            skinning,
+        };
+        let mut a = node("a", Some(0), vec![]);
+        a.translation = Vec3::new(0.1, 0.3, 0.0);
+        a.rotation = Quat::from_rotation_y(0.7);
+        a.scale = Vec3::splat(2.0);
+        a.weights = vec![0.25];
+        let mut b = node("b", Some(0), vec![]);
+        b.translation = Vec3::new(-0.1, 0.2, 0.05);
+        b.scale = Vec3::ZERO;
+        b.weights = vec![0.0];
+        let mut j1 = node("j1", None, vec![]);
+        j1.translation = Vec3::Y * 0.5;
+        let mut stem = node("stem", Some(1), vec![]);
+        stem.skin = Some(0);
+        let on = |j: u16| VertexSkin {
+            joints: [j, 1 - j, 0, 0],
+            weights: [0.75, 0.25, 0.0, 0.0],
+        };
+        let bend = Track {
+            target: "j1".into(),
+            times: vec![0.0, 2.0],
+            values: TrackValues::Rotation(vec![Quat::IDENTITY, Quat::from_rotation_z(0.4)]),
+            interpolation: Interpolation::Linear,
+        };
+        let show = Track {
+            target: "b".into(),
+            times: vec![0.0, 1.0],
+            values: TrackValues::Scale(vec![Vec3::ZERO, Vec3::ONE]),
+            interpolation: Interpolation::Step,
+        };
+        Scene {
+            name: "test".into(),
+            nodes: vec![
+                a,
+                b,
+                node("j0", None, vec![3]),
+                j1,
+                node("test", None, vec![2, 0, 1]),
+                stem,
+            ],
+            roots: vec![4, 5],
+            meshes: vec![
+                mesh("petal", vec![target], Vec::new()),
+                mesh("stem", Vec::new(), vec![on(0), on(1), on(1)]),
+            ],
+            materials: vec![Material {
+                name: "test.petal".into(),
+                base_colour: [1.0; 4],
+                texture: None,
+                roughness: 0.5,
+                double_sided: true,
+                normal_texture: None,
+                optics: None,
+            }],
+            textures: Vec::new(),
+            skins: vec![Skin {
+                name: "stem".into(),
+                joints: vec![2, 3],
+                inverse_bind: vec![Mat4::IDENTITY, Mat4::from_translation(-Vec3::Y * 0.5)],
+            }],
+            clips: vec![Clip {
+                name: "bloom".into(),
+                tracks: vec![
+                    weights("a", vec![0.0, 1.0], vec![0.0, 1.0], false),
+                    weights("b", vec![0.5, 2.0], vec![0.2, 0.8], false),
+                    bend,
+                    show,
+                ],
+            }],
+            extras: serde_json::json!({}),
+        }
+    }
+
+    /// World positions of every vertex a file draws at time t, by drawing node then vertex.
+    fn drawn(glb: &[u8], t: f32) -> Vec<Vec3> {
+        let asset = crate::gltf_reader::from_bytes(glb, std::path::Path::new("t.glb")).unwrap();
+        let pose = Pose::at(&asset, asset.clip("bloom"), t);
+        let world = pose.world(&asset);
+        (0..asset.nodes.len())
+            .flat_map(|i| pose.vertices(&asset, &world, i))
+            .flat_map(|(p, _)| p)
+            .collect()
+    }
+
+    #[test]
+    fn the_skinned_scene_draws_every_vertex_where_the_node_scene_does() {
+        let nodes = scene();
+        let skin = skinned(&nodes).unwrap();
+        assert_eq!(skin.meshes.len(), 1, "one material, one mesh");
+        assert_eq!(skin.skins.len(), 1);
+        let (a, b) = (
+            crate::gltf_writer::to_glb(&nodes).unwrap(),
+            crate::gltf_writer::to_glb(&skin).unwrap(),
+        );
+        let mut checked = 0;
+        for k in 0..=16 {
+            let t = k as f32 * 0.15;
+            let (pa, pb) = (drawn(&a, t), drawn(&b, t));
+            // The node layout draws a, b, then the stem; the merged mesh a, b, then the stem.
+            assert_eq!(pa.len(), 9);
+            assert_eq!(pa.len(), pb.len());
+            for (p, q) in pa.iter().zip(&pb) {
+                assert!(p.distance(*q) < 1e-6, "at {t} s: {p} vs {q}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 17 * 9);
+    }
+
+    #[test]
+    fn each_part_keeps_its_own_targets_and_one_track_carries_all_weights() {
+        let skin = skinned(&scene()).unwrap();
+        let mesh = &skin.meshes[0];
+        let names: Vec<&str> = mesh.targets.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names, ["a.open", "b.open"]);
+        // b's target moves only b's vertices (3..6), and in b's frame (unscaled, unturned).
+        let b = &mesh.targets[1].position_deltas;
+        assert!(b[..3].iter().chain(&b[6..]).all(|d| *d == Vec3::ZERO));
+        assert_eq!(b[4], Vec3::Z * 0.05);
+        let track = skin.clips[0]
+            .tracks
+            .iter()
+            .find(|t| matches!(t.values, TrackValues::Weights { .. }))
+            .unwrap();
+        assert_eq!(track.target, "mesh.petal");
+        assert_eq!(track.times, [0.0, 0.5, 1.0, 2.0]);
+        let TrackValues::Weights { per_key, values } = &track.values else {
+            unreachable!()
+        };
+        assert_eq!(*per_key, 2);
+        // a: 0 → 1 over [0, 1] then held; b: 0.2 held until 0.5, then to 0.8 at 2 s.
+        let want = [0.0, 0.2, 0.5, 0.2, 1.0, 0.4, 1.0, 0.8];
+        assert!(
+            values.iter().zip(want).all(|(v, w)| (v - w).abs() < 1e-6),
+            "{values:?}"
+        );
+        let holder = &skin.nodes[skin.node_index("mesh.petal").unwrap()];
+        assert_eq!(holder.weights, [0.25, 0.0]);
+    }
+
+    #[test]
+    fn scenes_one_skin_cannot_carry_exactly_are_refused() {
+        let mut mixed = scene();
+        mixed.clips[0].tracks[1] = weights("b", vec![0.5, 2.0], vec![0.2, 0.8], true);
+        let err = skinned(&mixed).unwrap_err().to_string();
+        assert!(err.contains("mixes stepped and linear"), "{err}");
+
+        let mut two = scene();
+        two.clips[0]
+            .tracks
+            .push(weights("a", vec![3.0], vec![1.0], false));
+        let err = skinned(&two).unwrap_err().to_string();
+        assert!(err.contains("a has two weight tracks"), "{err}");
+
+        let mut rebound = scene();
+        rebound.skins[0].inverse_bind[1] = Mat4::IDENTITY;
+        let err = skinned(&rebound).unwrap_err().to_string();
+        assert!(err.contains("not the tree's rest pose (joint j1)"), "{err}");
+
+        let mut forest = scene();
+        forest.nodes.push(node("stray", None, vec![]));
+        forest.roots.push(6);
+        let err = skinned(&forest).unwrap_err().to_string();
+        assert!(err.contains("2 roots"), "{err}");
+    }
+
+    #[test]
+    fn a_constant_stepped_track_joins_linear_ones_and_stepped_ones_stay_stepped() {
+        let mut held = scene();
+        held.clips[0].tracks[1] = weights("b", vec![0.5], vec![0.6], true);
+        let skin = skinned(&held).unwrap();
+        let track = skin.clips[0].tracks.last().unwrap();
+        assert_eq!(track.interpolation, Interpolation::Linear);
+        let mut stepped = scene();
+        stepped.clips[0].tracks[0] = weights("a", vec![0.0, 1.0], vec![0.0, 1.0], true);
+        stepped.clips[0].tracks[1] = weights("b", vec![0.5, 2.0], vec![0.2, 0.8], true);
+        let skin = skinned(&stepped).unwrap();
+        let track = skin.clips[0].tracks.last().unwrap();
+        assert_eq!(track.interpolation, Interpolation::Step);
+        let TrackValues::Weights { values, .. } = &track.values else {
+            unreachable!()
+        };
+        assert_eq!(values, &[0.0, 0.2, 0.0, 0.2, 1.0, 0.2, 1.0, 0.8]);
+    }
 }

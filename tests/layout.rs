@@ -141,15 +141,28 @@ fn skinned_files_are_one_skinned_mesh_per_material_with_every_node_a_joint() {
             .collect();
         let mut materials: Vec<usize> = drawn
             .iter()
-            .map(|&i| asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[0].material.unwrap())
+            .map(|&i| {
+                asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[0]
+                    .material
+                    .unwrap()
+            })
             .collect();
         materials.sort_unstable();
         let before = materials.len();
         materials.dedup();
         assert_eq!(materials.len(), before, "{name}: one mesh per material");
-        assert_eq!(materials.len(), asset.materials.len(), "{name}: every material drawn");
+        assert_eq!(
+            materials.len(),
+            asset.materials.len(),
+            "{name}: every material drawn"
+        );
         for &i in &drawn {
-            assert_eq!(asset.nodes[i].skin, Some(0), "{name}: {}", asset.nodes[i].name);
+            assert_eq!(
+                asset.nodes[i].skin,
+                Some(0),
+                "{name}: {}",
+                asset.nodes[i].name
+            );
             assert!(asset.roots.contains(&i), "{name}: skinned meshes are roots");
         }
         let joints = &asset.skins[0].joints;
@@ -182,7 +195,10 @@ fn inspect_reports_fewer_draw_calls_for_the_skinned_layout() {
         let (nodes, skin) = (calls(&glb(name)), calls(&skinned(name)));
         let materials = gltf_reader::load(&skinned(name)).unwrap().materials.len() as u64;
         assert_eq!(skin, materials, "{name}: one draw call per material");
-        assert!(skin < nodes, "{name}: skinned {skin} vs nodes {nodes} draw calls");
+        assert!(
+            skin < nodes,
+            "{name}: skinned {skin} vs nodes {nodes} draw calls"
+        );
         let text = florigen()
             .arg("inspect")
             .arg(skinned(name))

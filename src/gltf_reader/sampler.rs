@@ -217,3 +217,70 @@ impl Pose {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gltf_reader::{MeshData, NodeData, PrimitiveData, SkinData};
+    use glam::Vec4;
+
+    fn node(name: &str, translation: Vec3, children: Vec<usize>) -> NodeData {
+        NodeData {
+            name: name.into(),
+            mesh: None,
+            skin: None,
+            children,
+            translation,
+            rotation: Quat::IDENTITY,
+            scale: Vec3::ONE,
+            weights: Vec::new(),
+            extras: None,
+        }
+    }
+
+    /// Worked by hand: joint `a` at (0, 1, 0), its child `b` 1 m along x and turned 90° about z;
+    /// both bound unturned (inverse binds: translations by −(0, 1, 0) and −(1, 1, 0)). The vertex
+    /// (2, 1, 0), morphed by half of (0, 0, 1) first, rides half on each joint:
+    /// on `a` it stays at (2, 1, 0.5); on `b` it is (1, 0, 0.5) from b's origin, turned to
+    /// (0, 1, 0.5), then moved to (1, 2, 0.5); half of each is (1.5, 1.5, 0.5). The skinned
+    /// mesh's own node sits at (5, 5, 5), which a skinned mesh ignores (spec §3.7.3).
+    #[test]
+    fn a_morphed_vertex_on_two_joints_lands_where_worked_by_hand() {
+        let mut b = node("b", Vec3::X, vec![]);
+        b.rotation = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+        let mut holder = node("mesh", Vec3::splat(5.0), vec![]);
+        holder.mesh = Some(0);
+        holder.skin = Some(0);
+        holder.weights = vec![0.5];
+        let asset = Asset {
+            nodes: vec![node("a", Vec3::Y, vec![1]), b, holder],
+            roots: vec![0, 2],
+            meshes: vec![MeshData {
+                name: "m".into(),
+                primitives: vec![PrimitiveData {
+                    positions: vec![Vec3::new(2.0, 1.0, 0.0)],
+                    normals: vec![Vec3::Z],
+                    joints: vec![[0, 1, 0, 0]],
+                    weights: vec![Vec4::new(0.5, 0.5, 0.0, 0.0)],
+                    targets: vec![(vec![Vec3::Z], vec![Vec3::ZERO])],
+                    ..Default::default()
+                }],
+                target_names: vec!["t".into()],
+            }],
+            skins: vec![SkinData {
+                joints: vec![0, 1],
+                inverse_bind: vec![
+                    Mat4::from_translation(-Vec3::Y),
+                    Mat4::from_translation(-Vec3::new(1.0, 1.0, 0.0)),
+                ],
+            }],
+            ..Default::default()
+        };
+        let pose = Pose::rest(&asset);
+        let world = pose.world(&asset);
+        let (positions, normals) = pose.vertices(&asset, &world, 2).remove(0);
+        let want = Vec3::new(1.5, 1.5, 0.5);
+        assert!(positions[0].distance(want) < 1e-6, "{:?}", positions[0]);
+        assert!((normals[0] - Vec3::Z).length() < 1e-6, "{:?}", normals[0]);
+    }
+}
