@@ -20,6 +20,7 @@ fn help_explains_every_subcommand() {
         "--previews",
         "--report",
         "--wind",
+        "--layout",
         "species/<name>.json",
     ] {
         assert!(build.contains(flag), "build --help lacks {flag}: {build}");
