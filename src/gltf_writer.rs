@@ -212,10 +212,22 @@ struct Pool {
     bytes: Vec<u8>,
 }
 
+/// Whether accessor data is unsigned bytes read as [0, 1] (the `normalized` flag of the
+/// accessor, which the component type alone does not tell for bytes).
+enum DataKind {
+    NormalizedBytes,
+    Other,
+}
+
 enum Data<'a> {
     F32(&'a [f32]),
     U16(&'a [u16]),
     U32(&'a [u32]),
+    /// Bytes, as integers (joint indices) or normalized to [0, 1] (skin weights).
+    U8 {
+        values: &'a [u8],
+        normalized: bool,
+    },
     /// Values in [−1, 1] stored as normalized signed 16-bit integers.
     I16Normalized(&'a [f32]),
     /// Vec3s in [−1, 1] as normalized signed bytes, each padded to 4 (KHR_mesh_quantization);
@@ -263,6 +275,12 @@ impl Writer {
         use json::accessor::ComponentType;
         let width = kind.multiplicity();
         let data_filter = matches!(data, Data::I8Normalized { unit: true, .. });
+        let data_kind = match data {
+            Data::U8 {
+                normalized: true, ..
+            } => DataKind::NormalizedBytes,
+            _ => DataKind::Other,
+        };
         let (bytes, component, count, values): (Vec<u8>, ComponentType, usize, Vec<f64>) =
             match data {
                 Data::F32(v) => {
@@ -286,6 +304,12 @@ impl Writer {
                         values,
                     )
                 }
+                Data::U8 { values: v, .. } => (
+                    v.to_vec(),
+                    ComponentType::U8,
+                    v.len() / width,
+                    v.iter().map(|&x| x as f64).collect(),
+                ),
                 Data::U32(v) => {
                     let values = v.iter().map(|&x| x as f64).collect();
                     (
@@ -319,7 +343,8 @@ impl Writer {
                     (bytes, ComponentType::I8, v.len() / 3, Vec::new())
                 }
             };
-        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8);
+        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8)
+            || matches!(data_kind, DataKind::NormalizedBytes);
         let key = AccessorKey {
             bytes,
             component: component.as_gl_enum(),
@@ -789,7 +814,9 @@ impl Writer {
         Ok(())
     }
 
-    /// JOINTS_0 (unsigned shorts) and WEIGHTS_0 (floats, each vertex's summing to 1).
+    /// JOINTS_0 (unsigned bytes where every joint index fits, else shorts) and WEIGHTS_0
+    /// (normalized bytes where every weight is 0 or 1, exact as 0/255 and 255/255 — a rigid
+    /// part's vertices ride on one joint —, else floats; each vertex's summing to 1).
     fn write_skinning(
         &mut self,
         mesh: &crate::scene::Mesh,
@@ -808,20 +835,32 @@ impl Writer {
         let joints: Vec<u16> = mesh.skinning.iter().flat_map(|s| s.joints).collect();
         let weights: Vec<f32> = mesh.skinning.iter().flat_map(|s| s.weights).collect();
         let array = Some(json::buffer::Target::ArrayBuffer);
-        let j = self.accessor(
-            Data::U16(&joints),
-            json::accessor::Type::Vec4,
-            array,
-            false,
-            &what("JOINTS_0"),
-        )?;
-        let w = self.accessor(
-            Data::F32(&weights),
-            json::accessor::Type::Vec4,
-            array,
-            false,
-            &what("WEIGHTS_0"),
-        )?;
+        let vec4 = json::accessor::Type::Vec4;
+        let small: Option<Vec<u8>> = joints.iter().map(|&j| u8::try_from(j).ok()).collect();
+        let j = match &small {
+            Some(bytes) => Data::U8 {
+                values: bytes,
+                normalized: false,
+            },
+            None => Data::U16(&joints),
+        };
+        let j = self.accessor(j, vec4, array, false, &what("JOINTS_0"))?;
+        let rigid: Option<Vec<u8>> = weights
+            .iter()
+            .map(|&w| match w {
+                0.0 => Some(0),
+                1.0 => Some(255),
+                _ => None,
+            })
+            .collect();
+        let w = match &rigid {
+            Some(bytes) => Data::U8 {
+                values: bytes,
+                normalized: true,
+            },
+            None => Data::F32(&weights),
+        };
+        let w = self.accessor(w, vec4, array, false, &what("WEIGHTS_0"))?;
         attributes.insert(Valid(Semantic::Joints(0)), j);
         attributes.insert(Valid(Semantic::Weights(0)), w);
         Ok(())

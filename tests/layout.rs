@@ -212,3 +212,211 @@ fn inspect_reports_fewer_draw_calls_for_the_skinned_layout() {
         );
     }
 }
+
+/// The JSON lines a client script printed behind FLORIGEN_RESULT, one per file.
+fn client_results(out: std::process::Output, client: &str) -> Vec<serde_json::Value> {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let found: Vec<serde_json::Value> = stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("FLORIGEN_RESULT "))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(
+        found.len(),
+        SPECIES.len(),
+        "{client} reported on every file:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    found
+}
+
+/// World bounds (min, max) of the vertices node i draws at time t of a clip, by our sampler.
+fn bounds_of(asset: &Asset, clip: &str, t: f32, nodes: &[usize]) -> (Vec3, Vec3) {
+    let pose = Pose::at(asset, asset.clip(clip), t);
+    let world = pose.world(asset);
+    let mut b = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for &i in nodes {
+        for p in pose.vertices(asset, &world, i).remove(0).0 {
+            b = (b.0.min(p), b.1.max(p));
+        }
+    }
+    b
+}
+
+fn vec3(v: &serde_json::Value) -> Vec3 {
+    let c: Vec<f32> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect();
+    Vec3::new(c[0], c[1], c[2])
+}
+
+#[test]
+fn three_js_plays_every_skinned_clip_where_our_sampler_does() {
+    let files: Vec<PathBuf> = SPECIES.iter().map(|s| skinned(s)).collect();
+    let out = std::process::Command::new("node")
+        .arg(repo().join("tools/clients/three_check.mjs"))
+        .args(&files)
+        .output()
+        .expect("run node (scripts/setup.sh installs three.js and chromium)");
+    let mut compared = 0;
+    for (name, r) in SPECIES.iter().zip(client_results(out, "three.js")) {
+        assert_eq!(
+            r["errors"],
+            serde_json::json!([]),
+            "{name}: {}",
+            r["errors"]
+        );
+        assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");
+        let asset = gltf_reader::load(&skinned(name)).unwrap();
+        let drawn: Vec<usize> = (0..asset.nodes.len())
+            .filter(|&i| asset.nodes[i].mesh.is_some())
+            .collect();
+        let clips = r["clips"].as_array().unwrap();
+        assert_eq!(clips.len(), asset.clips.len(), "{name}: clips");
+        for ours in &asset.clips {
+            let theirs = clips
+                .iter()
+                .find(|c| c["name"] == ours.name.as_str())
+                .unwrap_or_else(|| panic!("{name}: {} missing", ours.name));
+            let duration = ours.duration();
+            assert!((theirs["duration"].as_f64().unwrap() - duration as f64).abs() < 1e-4);
+            assert_eq!(
+                theirs["tracks"],
+                ours.channels.len(),
+                "{name} {}",
+                ours.name
+            );
+            // three.js's bounds apply the morphs and the skin (Box3.setFromObject, precise),
+            // per skinned mesh: a hidden season stage drawn at full size would show.
+            let each = theirs["skinnedBounds"].as_array().unwrap();
+            for (meshes, f) in each.iter().zip([0.0, 0.5, 1.0]) {
+                for &i in &drawn {
+                    let node = &asset.nodes[i].name;
+                    let b = &meshes[node.as_str()];
+                    let (lo, hi) = bounds_of(&asset, &ours.name, duration * f, &[i]);
+                    let (tlo, thi) = (vec3(&b[0]), vec3(&b[1]));
+                    let off = (tlo - lo)
+                        .abs()
+                        .max_element()
+                        .max((thi - hi).abs().max_element());
+                    assert!(
+                        off < 2e-3,
+                        "{name} {} at {f}, {node}: three.js {tlo}..{thi}, ours {lo}..{hi}",
+                        ours.name
+                    );
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert!(compared >= SPECIES.len() * 6 * 3 * 10, "{compared}");
+}
+
+#[test]
+fn blender_plays_every_skinned_clip_where_our_sampler_does() {
+    let files: Vec<PathBuf> = SPECIES.iter().map(|s| skinned(s)).collect();
+    let out = std::process::Command::new("blender")
+        .args(["-b", "--factory-startup", "--python"])
+        .arg(repo().join("tools/clients/blender_skinned.py"))
+        .arg("--")
+        .args(&files)
+        .output()
+        .expect("run blender (scripts/setup.sh installs it)");
+    let mut compared = 0;
+    for (name, r) in SPECIES.iter().zip(client_results(out, "blender")) {
+        assert_eq!(
+            r["errors"],
+            serde_json::json!([]),
+            "{name}: {}",
+            r["errors"]
+        );
+        let asset = gltf_reader::load(&skinned(name)).unwrap();
+        let bones: Vec<&str> = r["bones"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|b| b.as_str())
+            .collect();
+        for &j in &asset.skins[0].joints {
+            let joint = asset.nodes[j].name.as_str();
+            assert!(bones.contains(&joint), "{name}: no bone {joint}");
+        }
+        let drawn: Vec<usize> = (0..asset.nodes.len())
+            .filter(|&i| asset.nodes[i].mesh.is_some())
+            .collect();
+        // Blender names a mesh object after its node or its mesh.
+        let object = |i: usize, of: &serde_json::Value| -> serde_json::Value {
+            let node = &asset.nodes[i];
+            let mesh = &asset.meshes[node.mesh.unwrap()].name;
+            of.get(&node.name)
+                .or_else(|| of.get(mesh))
+                .cloned()
+                .unwrap_or_else(|| panic!("{name}: Blender has no object for {}", node.name))
+        };
+        assert_eq!(
+            r["skinned"].as_array().unwrap().len(),
+            drawn.len(),
+            "{name}"
+        );
+        for &i in &drawn {
+            let mesh = &asset.meshes[asset.nodes[i].mesh.unwrap()];
+            if mesh.target_names.is_empty() {
+                continue;
+            }
+            let keys = object(i, &r["shape_keys"]);
+            let keys: Vec<&str> = keys
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter_map(|k| k.as_str())
+                .collect();
+            assert_eq!(keys[0], "Basis");
+            assert_eq!(
+                keys[1..],
+                mesh.target_names
+                    .iter()
+                    .map(String::as_str)
+                    .collect::<Vec<_>>()[..],
+                "{name}"
+            );
+        }
+        for clip in &asset.clips {
+            let played = &r["clips"][&clip.name];
+            assert!(
+                played["blocks"].as_u64().unwrap() > 0,
+                "{name}: {} plays nothing",
+                clip.name
+            );
+            let fps = played["fps"].as_f64().unwrap() as f32;
+            let frames = played["frames"].as_array().unwrap();
+            for (frame, bounds) in frames.iter().zip(played["bounds"].as_array().unwrap()) {
+                let t = (frame.as_f64().unwrap() as f32 / fps).min(clip.duration());
+                for &i in &drawn {
+                    let (lo, hi) = bounds_of(&asset, &clip.name, t, &[i]);
+                    let b = object(i, bounds);
+                    // Blender (x, y, z) is glTF (x, z, −y).
+                    let (blo, bhi) = (vec3(&b[0]), vec3(&b[1]));
+                    let (tlo, thi) = (
+                        Vec3::new(blo.x, blo.z, -bhi.y),
+                        Vec3::new(bhi.x, bhi.z, -blo.y),
+                    );
+                    let off = (tlo - lo)
+                        .abs()
+                        .max_element()
+                        .max((thi - hi).abs().max_element());
+                    assert!(
+                        off < 2e-3,
+                        "{name} {} at {t:.3} s, {}: Blender {tlo}..{thi}, ours {lo}..{hi}",
+                        clip.name,
+                        asset.nodes[i].name
+                    );
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert!(compared >= SPECIES.len() * 6 * 3 * 10, "{compared}");
+}

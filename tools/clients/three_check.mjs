@@ -1,7 +1,8 @@
 // Loads .glb files with three.js's GLTFLoader in headless Chromium (WebGL on SwiftShader), plays
 // every clip with an AnimationMixer, and prints one JSON line per file behind FLORIGEN_RESULT:
 // clip names, durations and track counts, node names, morph target counts, and the scene's
-// bounds (morphs and skins applied) at each clip's start, middle and end, each material's
+// bounds (morphs and skins applied) at each clip's start, middle and end (and each skinned
+// mesh's, by its glTF node name), each material's
 // physical properties as three.js applied them (transmission, sheen, clear coat, normal map), and
 // every node's world origin and the world position of its local point (5, 5, 5) cm at nine times
 // through each clip (to compare the motion of two encodings of one plant). Files with
@@ -61,12 +62,19 @@ window.check = async (url) => {
     action.setLoop(THREE.LoopOnce, 1);
     action.clampWhenFinished = true;
     action.play();
-    const bounds = [];
+    const bounds = [], skinnedBounds = [];
     for (const f of [0, 0.5, 1]) {
       mixer.setTime(clip.duration * f);
       gltf.scene.updateMatrixWorld(true);
       const box = new THREE.Box3().setFromObject(gltf.scene, true);
       bounds.push([box.min.toArray(), box.max.toArray()]);
+      const each = {};
+      gltf.scene.traverse((o) => {
+        if (!o.isSkinnedMesh) return;
+        const b = new THREE.Box3().setFromObject(o, true);
+        each[o.userData.name ?? o.name] = [b.min.toArray(), b.max.toArray()];
+      });
+      skinnedBounds.push(each);
     }
     const points = [];
     for (let k = 0; k < SAMPLES; k++) {
@@ -76,7 +84,7 @@ window.check = async (url) => {
       points.push(nodePoints(gltf.scene));
     }
     action.stop();
-    clips.push({ name: clip.name, duration: clip.duration, tracks: clip.tracks.length, bounds, points });
+    clips.push({ name: clip.name, duration: clip.duration, tracks: clip.tracks.length, bounds, skinnedBounds, points });
   }
   const r = new THREE.WebGLRenderer();
   r.setSize(64, 64);
