@@ -14,6 +14,8 @@
 //!   mesh stores `B_j·p`, the skin `B_j⁻¹`, so a skinned vertex is `W_j(t)·B_j⁻¹·B_j·p =
 //!   W_j(t)·p`, what the node layout draws. A stage scaled to 0 collapses its vertices onto its
 //!   joint's origin, as it does there: the file is drawn with degenerate triangles, not hidden.
+//!   Its joint *rests* at [`HIDDEN_REST_SCALE`] rather than 0 (Godot 3 cannot invert a zero
+//!   rest and would never show the stage), a difference of that fraction of the part's size.
 //! - **Bloom.** Morph targets are linear, so each part's targets become targets of the merged
 //!   mesh that are non-zero only on that part's vertices (`<node>.<target>`, e.g.
 //!   `petal.0.1.bloom`); one weights channel per merged mesh and clip carries every part's
@@ -204,9 +206,18 @@ fn bind_local(node: &Node) -> DMat4 {
     )
 }
 
-/// The node as a joint: same name, transform and children (renumbered), no mesh of its own.
+/// The rest scale of a joint whose node rests at scale 0 (a hidden season stage): small enough
+/// to hide it (a 20 cm leaf becomes 2 µm), but not 0, because engines that store bone animation
+/// relative to the bone's rest (Godot 3 does) invert the rest transform: with a zero rest scale
+/// they cannot, and the stage would never show. Its clips still scale it to 0 or 1.
+pub const HIDDEN_REST_SCALE: f32 = 1e-5;
+
+/// The node as a joint: same name, transform (a zero rest scale as [`HIDDEN_REST_SCALE`]) and
+/// children (renumbered), no mesh of its own.
 fn joint(node: &Node, tree: &Tree) -> Node {
+    let hidden = node.scale.cmpeq(Vec3::ZERO);
     Node {
+        scale: Vec3::select(hidden, Vec3::splat(HIDDEN_REST_SCALE), node.scale),
         mesh: None,
         weights: Vec::new(),
         skin: None,
@@ -737,8 +748,11 @@ mod tests {
             // The node layout draws a, b, then the stem; the merged mesh a, b, then the stem.
             assert_eq!(pa.len(), 9);
             assert_eq!(pa.len(), pb.len());
+            // Exact to f32 rounding, but for b while hidden: its joint rests at
+            // HIDDEN_REST_SCALE, not 0, so its 0.1 m triangle is that much of its size.
+            let tolerance = 1e-6 + HIDDEN_REST_SCALE * 0.1;
             for (p, q) in pa.iter().zip(&pb) {
-                assert!(p.distance(*q) < 1e-6, "at {t} s: {p} vs {q}");
+                assert!(p.distance(*q) < tolerance, "at {t} s: {p} vs {q}");
                 checked += 1;
             }
         }
@@ -774,6 +788,12 @@ mod tests {
         );
         let holder = &skin.nodes[skin.node_index("mesh.petal").unwrap()];
         assert_eq!(holder.weights, [0.25, 0.0]);
+        // b rests hidden, at a scale an engine can invert; a bound at scale 1.
+        let b = &skin.nodes[skin.node_index("b").unwrap()];
+        assert_eq!(b.scale, Vec3::splat(HIDDEN_REST_SCALE));
+        let b_joint = skin.skins[0].joints[skin.node_index("b").unwrap()];
+        let bind = skin.skins[0].inverse_bind[b_joint].inverse();
+        assert!((bind.x_axis.truncate().length() - 1.0).abs() < 1e-6);
     }
 
     #[test]
