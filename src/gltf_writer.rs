@@ -90,6 +90,7 @@ pub fn to_glb_with(scene: &Scene, options: &WriteOptions) -> Result<Vec<u8>, Wri
     w.write_materials(scene);
     w.write_meshes(scene)?;
     w.write_nodes(scene)?;
+    w.write_skins(scene)?;
     w.write_animations(scene)?;
     let roots = scene
         .roots
@@ -173,6 +174,26 @@ struct Writer {
     /// Accessors already written, by their exact bytes and layout: identical data (the leaf
     /// stage meshes share geometry and targets) is stored once and referenced again.
     written: HashMap<AccessorKey, json::Index<json::Accessor>>,
+    /// Sparse accessors already written, by length, rows, values and bounds.
+    sparse_written: HashMap<SparseKey, json::Index<json::Accessor>>,
+    /// The zero base view of sparse vec3 accessors, by element count.
+    zero_views: HashMap<usize, json::Index<json::buffer::View>>,
+    /// Views of sparse row indices already written, by their bytes.
+    sparse_index_views: HashMap<Vec<u8>, json::Index<json::buffer::View>>,
+}
+
+type SparseKey = (usize, Vec<u8>, Vec<u8>, bool);
+
+/// The rows where a morph target's position or normal deltas are not zero, if so few that a
+/// sparse accessor is smaller (fewer than a third of the vertices; a part's own target in the
+/// skinned layout's merged mesh), and at least one (a sparse accessor needs one).
+fn sparse_rows(positions: &[Vec3], normals: &[Vec3]) -> Option<Vec<u32>> {
+    let rows: Vec<u32> = (0..positions.len())
+        .filter(|&k| positions[k] != Vec3::ZERO || normals.get(k).is_some_and(|n| *n != Vec3::ZERO))
+        .map(|k| k as u32)
+        .collect();
+    (!rows.is_empty() && rows.len() * 3 < positions.len() && normals.len() == positions.len())
+        .then_some(rows)
 }
 
 #[derive(PartialEq, Eq, Hash)]
@@ -191,10 +212,22 @@ struct Pool {
     bytes: Vec<u8>,
 }
 
+/// Whether accessor data is unsigned bytes read as [0, 1] (the `normalized` flag of the
+/// accessor, which the component type alone does not tell for bytes).
+enum DataKind {
+    NormalizedBytes,
+    Other,
+}
+
 enum Data<'a> {
     F32(&'a [f32]),
     U16(&'a [u16]),
     U32(&'a [u32]),
+    /// Bytes, as integers (joint indices) or normalized to [0, 1] (skin weights).
+    U8 {
+        values: &'a [u8],
+        normalized: bool,
+    },
     /// Values in [−1, 1] stored as normalized signed 16-bit integers.
     I16Normalized(&'a [f32]),
     /// Values in [0, 1] stored as normalized unsigned 16-bit integers (core glTF allows them
@@ -246,6 +279,12 @@ impl Writer {
         let width = kind.multiplicity();
         let data_filter = matches!(data, Data::I8Normalized { unit: true, .. });
         let unsigned = matches!(data, Data::U16Normalized(_));
+        let data_kind = match data {
+            Data::U8 {
+                normalized: true, ..
+            } => DataKind::NormalizedBytes,
+            _ => DataKind::Other,
+        };
         let (bytes, component, count, values): (Vec<u8>, ComponentType, usize, Vec<f64>) =
             match data {
                 Data::F32(v) => {
@@ -265,10 +304,16 @@ impl Writer {
                     (
                         v.iter().flat_map(|x| x.to_le_bytes()).collect(),
                         ComponentType::U16,
-                        v.len(),
+                        v.len() / width,
                         values,
                     )
                 }
+                Data::U8 { values: v, .. } => (
+                    v.to_vec(),
+                    ComponentType::U8,
+                    v.len() / width,
+                    v.iter().map(|&x| x as f64).collect(),
+                ),
                 Data::U32(v) => {
                     let values = v.iter().map(|&x| x as f64).collect();
                     (
@@ -315,7 +360,9 @@ impl Writer {
                     (bytes, ComponentType::I8, v.len() / 3, Vec::new())
                 }
             };
-        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8) || unsigned;
+        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8)
+            || unsigned
+            || matches!(data_kind, DataKind::NormalizedBytes);
         let key = AccessorKey {
             bytes,
             component: component.as_gl_enum(),
@@ -466,6 +513,100 @@ impl Writer {
         )
     }
 
+    /// A vec3 accessor of `v` stored sparse: a base view of zeros (one per length, shared; a
+    /// real view, as some loaders mishandle sparse accessors without one) overridden at `rows`
+    /// (strictly increasing u32 indices) by their f32 values. Bounds, if asked, are over every
+    /// element, zeros included. Identical data is written once.
+    fn sparse_vec3s(
+        &mut self,
+        v: &[Vec3],
+        rows: &[u32],
+        bounds: bool,
+    ) -> Result<json::Index<json::Accessor>, WriteError> {
+        use json::accessor::{sparse, ComponentType, GenericComponentType, IndexComponentType};
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(WriteError::NotFinite("sparse morph target".into()));
+        }
+        let values: Vec<u8> = rows
+            .iter()
+            .flat_map(|&r| v[r as usize].to_array())
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        let indices: Vec<u8> = rows.iter().flat_map(|r| r.to_le_bytes()).collect();
+        let key = (v.len(), indices.clone(), values.clone(), bounds);
+        if let Some(&index) = self.sparse_written.get(&key) {
+            return Ok(index);
+        }
+        let base = match self.zero_views.get(&v.len()) {
+            Some(&view) => view,
+            None => {
+                let zeros = vec![0u8; v.len() * 12];
+                let role = ViewRole::Attributes {
+                    stride: 12,
+                    filter: compress::Filter::None,
+                };
+                let view = self.view(&zeros, Some(json::buffer::Target::ArrayBuffer), role);
+                // Several accessors share it: the validator then wants the stride said.
+                self.root.buffer_views[view.value()].byte_stride = Some(json::buffer::Stride(12));
+                self.zero_views.insert(v.len(), view);
+                view
+            }
+        };
+        let plain = |stride| ViewRole::Attributes {
+            stride,
+            filter: compress::Filter::None,
+        };
+        // Positions and normals of one target share their rows: one index view for both.
+        let index_view = match self.sparse_index_views.get(&indices) {
+            Some(&view) => view,
+            None => {
+                let view = self.view(&indices, None, plain(4));
+                self.sparse_index_views.insert(indices.clone(), view);
+                view
+            }
+        };
+        let value_view = self.view(&values, None, plain(12));
+        let (min, max) = if bounds {
+            let all: Vec<f64> = v.iter().flat_map(|x| x.to_array()).map(f64::from).collect();
+            component_bounds(&all, 3)
+        } else {
+            (None, None)
+        };
+        let index = self.root.push(json::Accessor {
+            buffer_view: Some(base),
+            byte_offset: None,
+            count: USize64(v.len() as u64),
+            component_type: Valid(GenericComponentType(ComponentType::F32)),
+            extensions: None,
+            extras: None,
+            type_: Valid(json::accessor::Type::Vec3),
+            min,
+            max,
+            name: None,
+            normalized: false,
+            sparse: Some(sparse::Sparse {
+                count: USize64(rows.len() as u64),
+                indices: sparse::Indices {
+                    buffer_view: index_view,
+                    byte_offset: USize64(0),
+                    component_type: Valid(IndexComponentType(ComponentType::U32)),
+                    extensions: None,
+                    extras: None,
+                },
+                values: sparse::Values {
+                    buffer_view: value_view,
+                    byte_offset: USize64(0),
+                    extensions: None,
+                    extras: None,
+                },
+                extensions: None,
+                extras: None,
+            }),
+        });
+        self.sparse_written.insert(key, index);
+        Ok(index)
+    }
+
     fn write_textures(&mut self, scene: &Scene) -> Result<(), WriteError> {
         if scene.textures.is_empty() {
             return Ok(());
@@ -598,6 +739,9 @@ impl Writer {
                 )?;
                 attributes.insert(Valid(Semantic::TexCoords(0)), uv);
             }
+            if !mesh.skinning.is_empty() {
+                self.write_skinning(mesh, &mut attributes)?;
+            }
             let element = Some(json::buffer::Target::ElementArrayBuffer);
             let indices = if s.positions.len() <= u16::MAX as usize {
                 let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
@@ -619,9 +763,19 @@ impl Writer {
             };
             let mut targets = Vec::new();
             for t in &mesh.targets {
+                let (positions, normals) = match sparse_rows(&t.position_deltas, &t.normal_deltas) {
+                    Some(rows) => (
+                        self.sparse_vec3s(&t.position_deltas, &rows, true)?,
+                        self.sparse_vec3s(&t.normal_deltas, &rows, false)?,
+                    ),
+                    None => (
+                        self.vec3s(&t.position_deltas, true, &what(&t.name))?,
+                        self.normals(&t.normal_deltas, false, &what(&t.name))?,
+                    ),
+                };
                 targets.push(json::mesh::MorphTarget {
-                    positions: Some(self.vec3s(&t.position_deltas, true, &what(&t.name))?),
-                    normals: Some(self.normals(&t.normal_deltas, false, &what(&t.name))?),
+                    positions: Some(positions),
+                    normals: Some(normals),
                     tangents: None,
                 });
             }
@@ -678,7 +832,99 @@ impl Writer {
                     })
                     .map(|_| n.weights.clone()),
                 extras: n.extras.as_ref().and_then(raw),
+                skin: n.skin.map(|k| json::Index::new(k as u32)),
                 ..Default::default()
+            });
+        }
+        Ok(())
+    }
+
+    /// JOINTS_0 (unsigned bytes where every joint index fits, else shorts) and WEIGHTS_0
+    /// (normalized bytes where every weight is 0 or 1, exact as 0/255 and 255/255 — a rigid
+    /// part's vertices ride on one joint —, else floats; each vertex's summing to 1).
+    fn write_skinning(
+        &mut self,
+        mesh: &crate::scene::Mesh,
+        attributes: &mut BTreeMap<
+            json::validation::Checked<json::mesh::Semantic>,
+            json::Index<json::Accessor>,
+        >,
+    ) -> Result<(), WriteError> {
+        use json::mesh::Semantic;
+        let what = |part: &str| format!("mesh {} {part}", mesh.name);
+        if mesh.skinning.len() != mesh.surface.positions.len() {
+            return Err(WriteError::Inconsistent(what(
+                "skinning: one entry per vertex",
+            )));
+        }
+        let joints: Vec<u16> = mesh.skinning.iter().flat_map(|s| s.joints).collect();
+        let weights: Vec<f32> = mesh.skinning.iter().flat_map(|s| s.weights).collect();
+        let array = Some(json::buffer::Target::ArrayBuffer);
+        let vec4 = json::accessor::Type::Vec4;
+        let small: Option<Vec<u8>> = joints.iter().map(|&j| u8::try_from(j).ok()).collect();
+        let j = match &small {
+            Some(bytes) => Data::U8 {
+                values: bytes,
+                normalized: false,
+            },
+            None => Data::U16(&joints),
+        };
+        let j = self.accessor(j, vec4, array, false, &what("JOINTS_0"))?;
+        let rigid: Option<Vec<u8>> = weights
+            .iter()
+            .map(|&w| match w {
+                0.0 => Some(0),
+                1.0 => Some(255),
+                _ => None,
+            })
+            .collect();
+        let w = match &rigid {
+            Some(bytes) => Data::U8 {
+                values: bytes,
+                normalized: true,
+            },
+            None => Data::F32(&weights),
+        };
+        let w = self.accessor(w, vec4, array, false, &what("WEIGHTS_0"))?;
+        attributes.insert(Valid(Semantic::Joints(0)), j);
+        attributes.insert(Valid(Semantic::Weights(0)), w);
+        Ok(())
+    }
+
+    /// Skins: joint nodes and inverse bind matrices (MAT4 floats, column-major).
+    fn write_skins(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        for skin in &scene.skins {
+            let what = format!("skin {}", skin.name);
+            if skin.joints.len() != skin.inverse_bind.len()
+                || skin.joints.iter().any(|&j| j >= scene.nodes.len())
+            {
+                return Err(WriteError::Inconsistent(format!(
+                    "{what}: one inverse bind matrix per joint, joints among the nodes"
+                )));
+            }
+            let flat: Vec<f32> = skin
+                .inverse_bind
+                .iter()
+                .flat_map(|m| m.to_cols_array())
+                .collect();
+            let ibm = self.accessor(
+                Data::F32(&flat),
+                json::accessor::Type::Mat4,
+                None,
+                false,
+                &what,
+            )?;
+            self.root.push(json::Skin {
+                inverse_bind_matrices: Some(ibm),
+                joints: skin
+                    .joints
+                    .iter()
+                    .map(|&j| json::Index::new(j as u32))
+                    .collect(),
+                name: Some(skin.name.clone()),
+                skeleton: None,
+                extensions: None,
+                extras: None,
             });
         }
         Ok(())
@@ -987,6 +1233,7 @@ mod tests {
             children,
             weights: if mesh.is_some() { vec![0.0] } else { vec![] },
             extras: None,
+            skin: None,
         };
         Scene {
             name: "test".into(),
@@ -998,6 +1245,7 @@ mod tests {
                 targets: vec![target],
                 material: 0,
                 tangents: vec![],
+                skinning: vec![],
             }],
             materials: vec![Material {
                 name: "petal".into(),
@@ -1009,6 +1257,7 @@ mod tests {
                 optics: None,
             }],
             textures: vec![],
+            skins: vec![],
             clips: vec![Clip {
                 name: "bloom".into(),
                 tracks: vec![

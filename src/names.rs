@@ -64,6 +64,12 @@ pub fn petiole(i: usize) -> String {
     format!("petiole.{i}")
 }
 
+/// The node of the skinned layout's merged mesh for material `part` (`stem`, `petal.0`,
+/// `leaf.spring`, …): `mesh.<part>`, never a part's own name.
+pub fn skinned_mesh(part: &str) -> String {
+    format!("mesh.{part}")
+}
+
 /// The node name of flower `k` of a plant: `flower` when the plant has one (`single`), else
 /// `flower.<k>`.
 pub fn flower_node(single: bool, k: usize) -> String {
