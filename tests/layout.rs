@@ -169,7 +169,12 @@ fn skinned_files_are_one_skinned_mesh_per_material_with_every_node_a_joint() {
         let undrawn = asset.nodes.len() - drawn.len();
         assert_eq!(joints.len(), undrawn, "{name}: every other node is a joint");
         // The contract's names are joints, so scripts find the parts by the same names.
-        for part in ["stem", "flower", "petal.0.0", "leaf.0", "leaf.0.autumn"] {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let single = table.single_flower();
+        let prefix = (!single).then_some(0);
+        let head = florigen::names::flower_node(single, 0);
+        let petal = florigen::names::in_flower(prefix, "petal.0.0");
+        for part in ["stem", &head, &petal, "leaf.0", "leaf.0.autumn"] {
             let Some(node) = asset.node(part) else {
                 assert!(part.starts_with("leaf"), "{name}: no {part}");
                 continue;
