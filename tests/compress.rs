@@ -152,17 +152,7 @@ fn compressed_files_declare_their_extensions_pass_the_validator_and_play_the_sam
         assert!(webp_images >= 5, "{webp_images} WebP images");
     }
 
-    let reports = validate(&packed_files);
-    assert_eq!(reports.len(), packed_files.len());
-    for r in &reports {
-        assert_eq!(
-            (r.errors, r.warnings),
-            (0, 0),
-            "{}: {:?}",
-            r.file,
-            r.messages
-        );
-    }
+    assert_validator_clean(&packed_files);
 
     let results = three(&[plain_files.clone(), packed_files.clone()].concat());
     let (plain_results, packed_results) = results.split_at(COMPRESSED.len());

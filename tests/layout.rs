@@ -118,17 +118,7 @@ fn both_layouts_give_the_same_world_vertices_at_sampled_times_of_every_clip() {
 #[test]
 fn skinned_files_pass_the_khronos_validator_with_no_errors_or_warnings() {
     let files: Vec<PathBuf> = SPECIES.iter().map(|s| skinned(s)).collect();
-    let reports = validate(&files);
-    assert_eq!(reports.len(), files.len());
-    for r in &reports {
-        assert_eq!(
-            (r.errors, r.warnings),
-            (0, 0),
-            "{}: {:?}",
-            r.file,
-            r.messages
-        );
-    }
+    assert_validator_clean(&files);
 }
 
 #[test]

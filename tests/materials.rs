@@ -153,15 +153,7 @@ fn core_materials_write_no_extension_and_keep_colours_and_normal_maps_validator_
         let gltf = gltf::Gltf::open(file).unwrap();
         assert!(gltf.document.as_json().extensions_used.is_empty(), "{name}");
     }
-    for r in validate(&files) {
-        assert_eq!(
-            (r.errors, r.warnings),
-            (0, 0),
-            "{}: {:?}",
-            r.file,
-            r.messages
-        );
-    }
+    assert_validator_clean(&files);
 }
 
 #[test]

@@ -10,17 +10,7 @@ use florigen::gltf_reader;
 #[test]
 fn every_species_passes_the_khronos_validator_with_no_errors_or_warnings() {
     let files: Vec<_> = SPECIES.iter().map(|s| glb(s)).collect();
-    let reports = validate(&files);
-    assert_eq!(reports.len(), SPECIES.len(), "one report per file");
-    for r in &reports {
-        assert_eq!(
-            (r.errors, r.warnings),
-            (0, 0),
-            "{}: {:?}",
-            r.file,
-            r.messages
-        );
-    }
+    assert_validator_clean(&files);
 }
 
 #[test]

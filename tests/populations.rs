@@ -112,17 +112,8 @@ fn n_variants_differ_pass_the_validator_and_are_the_same_bytes_from_their_seed_f
         "--seed 1 alone rebuilds the second individual of --variants 3"
     );
     let paths: Vec<PathBuf> = expected.iter().map(|n| one.path().join(n)).collect();
-    let reports = validate(&paths);
-    assert_eq!(reports.len(), 3, "one report per individual");
-    for r in &reports {
-        assert_eq!(
-            (r.errors, r.warnings),
-            (0, 0),
-            "{}: {:?}",
-            r.file,
-            r.messages
-        );
-    }
+    assert_eq!(paths.len(), 3, "one file per individual");
+    assert_validator_clean(&paths);
 }
 
 #[test]

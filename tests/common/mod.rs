@@ -102,6 +102,23 @@ pub struct Report {
     pub messages: Vec<String>,
 }
 
+/// Runs the Khronos validator on `files` and asserts one report per file, each with no error
+/// and no warning (its messages shown when not).
+#[allow(dead_code)]
+pub fn assert_validator_clean(files: &[PathBuf]) {
+    let reports = validate(files);
+    assert_eq!(reports.len(), files.len(), "one report per file");
+    for r in &reports {
+        assert_eq!(
+            (r.errors, r.warnings),
+            (0, 0),
+            "{}: {:?}",
+            r.file,
+            r.messages
+        );
+    }
+}
+
 /// Runs the Khronos glTF-Validator (installed by scripts/setup.sh) on the files.
 pub fn validate(files: &[PathBuf]) -> Vec<Report> {
     let script = repo().join("tools/validator/validate.mjs");
