@@ -8,23 +8,6 @@ use florigen::names;
 use serde_json::Value;
 use std::process::Command;
 
-/// The JSON lines a client script printed behind FLORIGEN_RESULT.
-fn results(output: std::process::Output, client: &str) -> Vec<Value> {
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let found: Vec<Value> = stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix("FLORIGEN_RESULT "))
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(
-        found.len(),
-        SPECIES.len(),
-        "{client} reported on every file:\n{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    found
-}
-
 fn need(program: &str) {
     let ok = Command::new("sh")
         .arg("-c")
@@ -48,7 +31,10 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
         .args(&files)
         .output()
         .expect("run blender");
-    for (name, r) in SPECIES.iter().zip(results(out, "blender")) {
+    for (name, r) in SPECIES
+        .iter()
+        .zip(client_results(out, "blender", SPECIES.len()))
+    {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let objects = r["objects"].as_object().unwrap();
@@ -237,7 +223,10 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         .args(&files)
         .output()
         .expect("run node");
-    for (name, r) in SPECIES.iter().zip(results(out, "three.js")) {
+    for (name, r) in SPECIES
+        .iter()
+        .zip(client_results(out, "three.js", SPECIES.len()))
+    {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");
         three_applied_the_materials(name, &r["materials"]);
@@ -362,7 +351,10 @@ fn babylon_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         .output()
         .expect("run node");
     let mut clips_checked = 0;
-    for (name, r) in SPECIES.iter().zip(results(out, "Babylon.js")) {
+    for (name, r) in SPECIES
+        .iter()
+        .zip(client_results(out, "Babylon.js", SPECIES.len()))
+    {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");
         let asset = gltf_reader::load(&glb(name)).unwrap();

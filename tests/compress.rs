@@ -39,19 +39,7 @@ fn three(files: &[PathBuf]) -> Vec<Value> {
         .args(files)
         .output()
         .expect("run node");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let results: Vec<Value> = stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix("FLORIGEN_RESULT "))
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(
-        results.len(),
-        files.len(),
-        "three.js: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    results
+    client_results(out, "three.js", files.len())
 }
 
 /// Largest distance between the sampled node points of two three.js results, m, and how many

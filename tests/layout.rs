@@ -208,23 +208,6 @@ fn inspect_reports_fewer_draw_calls_for_the_skinned_layout() {
     }
 }
 
-/// The JSON lines a client script printed behind FLORIGEN_RESULT, one per file.
-fn client_results(out: std::process::Output, client: &str) -> Vec<serde_json::Value> {
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let found: Vec<serde_json::Value> = stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix("FLORIGEN_RESULT "))
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(
-        found.len(),
-        SPECIES.len(),
-        "{client} reported on every file:\n{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    found
-}
-
 /// World bounds (min, max) of the vertices node i draws at time t of a clip, by our sampler.
 fn bounds_of(asset: &Asset, clip: &str, t: f32, nodes: &[usize]) -> (Vec3, Vec3) {
     let pose = Pose::at(asset, asset.clip(clip), t);
@@ -257,7 +240,10 @@ fn three_js_plays_every_skinned_clip_where_our_sampler_does() {
         .output()
         .expect("run node (scripts/setup.sh installs three.js and chromium)");
     let mut compared = 0;
-    for (name, r) in SPECIES.iter().zip(client_results(out, "three.js")) {
+    for (name, r) in SPECIES
+        .iter()
+        .zip(client_results(out, "three.js", SPECIES.len()))
+    {
         assert_eq!(
             r["errors"],
             serde_json::json!([]),
@@ -321,7 +307,10 @@ fn blender_plays_every_skinned_clip_where_our_sampler_does() {
         .output()
         .expect("run blender (scripts/setup.sh installs it)");
     let mut compared = 0;
-    for (name, r) in SPECIES.iter().zip(client_results(out, "blender")) {
+    for (name, r) in SPECIES
+        .iter()
+        .zip(client_results(out, "blender", SPECIES.len()))
+    {
         assert_eq!(
             r["errors"],
             serde_json::json!([]),

@@ -102,6 +102,29 @@ pub struct Report {
     pub messages: Vec<String>,
 }
 
+/// The JSON lines a client script printed behind FLORIGEN_RESULT, one per file of `files`
+/// (asserted, with the script's output shown when not).
+#[allow(dead_code)]
+pub fn client_results(
+    output: std::process::Output,
+    client: &str,
+    files: usize,
+) -> Vec<serde_json::Value> {
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let found: Vec<serde_json::Value> = stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("FLORIGEN_RESULT "))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(
+        found.len(),
+        files,
+        "{client} reported on every file:\n{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    found
+}
+
 /// Runs the Khronos validator on `files` and asserts one report per file, each with no error
 /// and no warning (its messages shown when not).
 #[allow(dead_code)]
