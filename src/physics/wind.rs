@@ -419,9 +419,10 @@ impl ModeField {
     }
 }
 
-/// cos θ, the same number as [`sin_cos`]'s, with the quadrant chosen without a branch.
+/// θ reduced by quarter turns: the quadrant q (θ = x + q·π/2, |x| ≤ π/4) and sin x, cos x
+/// from their Taylor polynomials, to ~1e-9 on [−π/4, π/4].
 #[inline]
-fn cos(theta: f64) -> f64 {
+fn quarter_turn(theta: f64) -> (i64, f64, f64) {
     let q = crate::fastmath::round(theta * std::f64::consts::FRAC_2_PI);
     let x = theta - q * std::f64::consts::FRAC_PI_2;
     let x2 = x * x;
@@ -430,7 +431,13 @@ fn cos(theta: f64) -> f64 {
     let c = 1.0
         + x2 * (-0.5
             + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 - x2 / 3_628_800.0))));
-    let quadrant = q as i64;
+    (q as i64, s, c)
+}
+
+/// cos θ, the same number as [`sin_cos`]'s, with the quadrant chosen without a branch.
+#[inline]
+fn cos(theta: f64) -> f64 {
+    let (quadrant, s, c) = quarter_turn(theta);
     let v = if quadrant & 1 == 0 { c } else { s };
     // Quadrants 1 and 2 negate.
     if (quadrant + 1) & 2 == 0 {
@@ -445,15 +452,8 @@ fn cos(theta: f64) -> f64 {
 /// only [`cos`]; this is its reference in the tests.)
 #[cfg(test)]
 fn sin_cos(theta: f64) -> (f64, f64) {
-    let q = crate::fastmath::round(theta * std::f64::consts::FRAC_2_PI);
-    let x = theta - q * std::f64::consts::FRAC_PI_2;
-    let x2 = x * x;
-    let s =
-        x * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 / 362_880.0))));
-    let c = 1.0
-        + x2 * (-0.5
-            + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 - x2 / 3_628_800.0))));
-    match (q as i64) & 3 {
+    let (q, s, c) = quarter_turn(theta);
+    match q & 3 {
         0 => (s, c),
         1 => (c, -s),
         2 => (-s, -c),
