@@ -75,6 +75,18 @@ pub struct Mesh {
     pub tangents: Vec<glam::Vec4>,
     /// Per vertex, its joints and weights if the mesh is skinned, else empty.
     pub skinning: Vec<VertexSkin>,
+    /// Further primitives of the same mesh, drawn with this one by every node that uses it
+    /// (each its own surface, material, tangents, and targets: as many as this one's, under the
+    /// same names, since morph weights belong to the mesh). Their own `name`, `skinning` and
+    /// `more` are unused. A leaf's season stages are such primitives.
+    pub more: Vec<Mesh>,
+}
+
+impl Mesh {
+    /// This mesh's primitives: itself, then `more`.
+    pub fn primitives(&self) -> impl Iterator<Item = &Mesh> {
+        std::iter::once(self).chain(&self.more)
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -145,6 +157,14 @@ impl Scene {
 }
 
 impl MorphTarget {
+    /// Whether the target moves nothing (every delta zero).
+    pub fn is_zero(&self) -> bool {
+        self.position_deltas
+            .iter()
+            .chain(&self.normal_deltas)
+            .all(|d| *d == Vec3::ZERO)
+    }
+
     /// The difference `key − base`, vertex for vertex (same tessellation grid).
     pub fn between(name: &str, base: &Surface, key: &Surface) -> MorphTarget {
         assert_eq!(
@@ -386,9 +406,10 @@ impl Scene {
 }
 
 impl Scene {
-    /// Leaves: per leaf a node `leaf.<i>` at its place on the stem holding one child per season
-    /// stage, `leaf.<i>.<stage>`, with that stage's mesh (same morphing geometry, the stage's
-    /// synthesised texture); only the spring child is shown (scale 1) in the default pose.
+    /// Leaves: per leaf a node `leaf.<i>` at its place on its axis drawing the one leaf mesh,
+    /// whose primitives are the season stages (same geometry, each the stage's synthesised
+    /// texture), switched by morph weights ([`stage_primitive`]); in the default pose the spring
+    /// stage is shown in its young shape.
     fn add_leaves(
         &mut self,
         table: &SpeciesTable,
@@ -401,7 +422,7 @@ impl Scene {
         }
         let structure = crate::leaves::structure(table.seed);
         let base = &set.surfaces[0];
-        let targets = key_targets(set, &LEAF_KEYS);
+        let shapes = key_targets(set, &LEAF_KEYS);
         let optics = table.leaves.optics.as_ref();
         // One relief for every stage: the veins do not move as the leaf turns.
         let relief = optics.and_then(|o| {
@@ -411,38 +432,36 @@ impl Scene {
                 crate::relief::downsample(&height, size, size / NORMAL_MAP_SIZE)
             })
         });
-        let meshes: Vec<usize> = crate::leaves::STAGES
+        let mut stages: Vec<Mesh> = crate::leaves::STAGES
             .iter()
-            .map(|stage| {
+            .enumerate()
+            .map(|(k, stage)| {
                 let name = format!("leaf.{}", stage.name);
                 let image = crate::leaves::stage_texture(&structure, *stage, &table.leaves);
                 let tex = self.add_texture(&name, image);
                 let material = self.add_material(&name, Some(tex), [1.0; 4], 0.55);
                 self.dress(material, optics, relief, materials);
-                self.add_mesh(&name, base.clone(), targets.clone(), material)
+                let mut primitive = stage_primitive(base, &shapes, k);
+                primitive.name = self.resource_name(&name);
+                primitive.material = material;
+                if self.materials[material].normal_texture.is_some() {
+                    // Of the drawn (young) shape: the collapsed base has no tangent frame.
+                    primitive.tangents = base.tangents();
+                }
+                primitive
             })
             .collect();
+        let mut mesh = stages.remove(0);
+        mesh.name = self.resource_name("leaf");
+        mesh.more = stages;
+        self.meshes.push(mesh);
+        let mesh = self.meshes.len() - 1;
         set.placements
             .iter()
-            .enumerate()
-            .map(|(i, placement)| {
+            .map(|placement| {
                 let mut leaf = node(placement);
-                leaf.children = meshes
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &mesh)| {
-                        let mut variant = node(&Placement {
-                            name: crate::animation::seasons::variant_name(i, k),
-                            translation: glam::DVec3::ZERO,
-                            rotation: glam::DQuat::IDENTITY,
-                            scale: if k == 0 { 1.0 } else { 0.0 },
-                        });
-                        variant.mesh = Some(mesh);
-                        // No extras: the stage is the last part of the name already.
-                        variant.weights = vec![0.0; targets.len()];
-                        self.push_node(variant)
-                    })
-                    .collect();
+                leaf.mesh = Some(mesh);
+                leaf.weights = crate::animation::seasons::stage_weights(0, [0.0; 2]);
                 self.push_node(leaf)
             })
             .collect()
@@ -588,8 +607,57 @@ impl Scene {
             material,
             tangents,
             skinning: Vec::new(),
+            more: Vec::new(),
         });
         self.meshes.len() - 1
+    }
+}
+
+/// Season stage `stage`'s primitive of the leaf mesh (material 0 and no tangents until the
+/// caller sets them). Its base collapses every vertex onto the leaf's origin (degenerate
+/// triangles: nothing drawn); the stage's own targets are the young shape (`<stage>`, weight 1
+/// shows the stage) and the mature and senescent deltas (`<stage>.mature`, `.senescent`), and
+/// every other stage's targets are zero on it. Morphing is linear, so a stage is drawn exactly
+/// as the young shape plus its weighted deltas while its `<stage>` weight is 1, and not at all
+/// while it is 0; one weights channel per leaf then switches stages and ages the shape.
+fn stage_primitive(young: &Surface, shapes: &[MorphTarget], stage: usize) -> Mesh {
+    let n = young.positions.len();
+    let zero = |name: String| MorphTarget {
+        name,
+        position_deltas: vec![Vec3::ZERO; n],
+        normal_deltas: vec![Vec3::ZERO; n],
+    };
+    let names = crate::animation::seasons::target_names();
+    let targets = names
+        .into_iter()
+        .enumerate()
+        .map(|(slot, name)| {
+            let (of, key) = crate::animation::seasons::slot_of(slot);
+            match (of == stage, key) {
+                (false, _) => zero(name),
+                (true, 0) => MorphTarget {
+                    name,
+                    position_deltas: young.positions.clone(),
+                    normal_deltas: vec![Vec3::ZERO; n],
+                },
+                (true, k) => MorphTarget {
+                    name,
+                    ..shapes[k - 1].clone()
+                },
+            }
+        })
+        .collect();
+    Mesh {
+        name: String::new(),
+        surface: Surface {
+            positions: vec![Vec3::ZERO; n],
+            ..young.clone()
+        },
+        targets,
+        material: 0,
+        tangents: Vec::new(),
+        skinning: Vec::new(),
+        more: Vec::new(),
     }
 }
 

@@ -251,14 +251,14 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
                 "{name}: three.js has no {node}"
             );
         }
-        let morphed = asset
+        // three.js makes one mesh object per primitive (a leaf: one per season stage).
+        let morphed: usize = asset
             .nodes
             .iter()
-            .filter(|n| {
-                n.mesh
-                    .is_some_and(|m| !asset.meshes[m].target_names.is_empty())
-            })
-            .count();
+            .filter_map(|n| n.mesh.map(|m| &asset.meshes[m]))
+            .filter(|m| !m.target_names.is_empty())
+            .map(|m| m.primitives.len())
+            .sum();
         assert_eq!(
             r["morphMeshes"].as_u64().unwrap() as usize,
             morphed,
@@ -278,12 +278,22 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
                 ours.name,
                 ours.duration()
             );
+            // A weights channel is a track per primitive's mesh object there.
+            let tracks: usize = ours
+                .channels
+                .iter()
+                .map(|c| match (c.path, asset.nodes[c.node].mesh) {
+                    (Path_::Weights, Some(m)) => asset.meshes[m].primitives.len(),
+                    _ => 1,
+                })
+                .sum();
             assert_eq!(
                 theirs["tracks"].as_u64().unwrap() as usize,
-                ours.channels.len(),
+                tracks,
                 "{name} {}",
                 ours.name
             );
+            three_shows_one_leaf_stage(name, &asset, ours, &theirs["stages"]);
             for b in theirs["bounds"].as_array().unwrap() {
                 let low = b[0][1].as_f64().unwrap();
                 assert!(
@@ -294,6 +304,76 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
             }
         }
     }
+}
+
+/// At each of three.js's sampled times of a clip, every leaf shows exactly the season stage
+/// florigen's sampler shows — that stage's mesh drawn with the bounds the sampler gives its
+/// vertices (within 1 mm), every other stage's collapsed onto one point.
+fn three_shows_one_leaf_stage(
+    name: &str,
+    asset: &gltf_reader::Asset,
+    clip: &gltf_reader::ClipData,
+    stages: &Value,
+) {
+    let samples = stages.as_array().unwrap();
+    let leaves: Vec<usize> = (0..asset.nodes.len())
+        .filter(|&i| {
+            let n = &asset.nodes[i].name;
+            n.strip_prefix("leaf.")
+                .is_some_and(|k| k.parse::<usize>().is_ok())
+        })
+        .collect();
+    for (k, sample) in samples.iter().enumerate() {
+        let t = clip.duration() * k as f32 / (samples.len() - 1) as f32;
+        let pose = Pose::at(asset, Some(clip), t);
+        let world = pose.world(asset);
+        for &i in &leaves {
+            let leaf = &asset.nodes[i].name;
+            let mesh = &asset.meshes[asset.nodes[i].mesh.unwrap()];
+            let mut shown = Vec::new();
+            for (prim, (positions, _)) in
+                mesh.primitives.iter().zip(pose.vertices(asset, &world, i))
+            {
+                let stage = asset.materials[prim.material.unwrap()]
+                    .name
+                    .rsplit('.')
+                    .next()
+                    .unwrap();
+                let theirs = floats(&sample[leaf.as_str()][stage]);
+                let lo = positions
+                    .iter()
+                    .fold(glam::Vec3::INFINITY, |a, p| a.min(*p));
+                let hi = positions
+                    .iter()
+                    .fold(glam::Vec3::NEG_INFINITY, |a, p| a.max(*p));
+                let ours = [lo.to_array(), hi.to_array()].concat();
+                for (a, b) in theirs.iter().zip(&ours) {
+                    assert!(
+                        (a - b).abs() < 1e-3,
+                        "{name} {} t = {t}: {leaf} {stage} bounds {theirs:?} in three.js, {ours:?} ours",
+                        clip.name
+                    );
+                }
+                if (hi - lo).max_element() > 1e-6 {
+                    shown.push(stage);
+                }
+            }
+            assert_eq!(
+                shown.len(),
+                1,
+                "{name} {} t = {t}: {leaf} shows {shown:?}",
+                clip.name
+            );
+        }
+    }
+}
+
+fn floats(v: &Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not a list: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
 }
 
 /// What a clip changes from its first to its last key, by florigen's reader: how far the

@@ -3,9 +3,14 @@
 //! erratum's second phase from t1 to t2 — while its colour steps through the season stages.
 //!
 //! Core glTF cannot animate a texture, and colour morphs and KHR_animation_pointer do not play
-//! everywhere, so each leaf node `leaf.<i>` holds one child per stage, `leaf.<i>.<stage>`, with
-//! the same morphing mesh and that stage's texture; STEP scale channels show exactly one at a
-//! time (scale 1) and hide the others (scale 0). Every client plays that.
+//! everywhere, so the leaf mesh has one primitive per stage, each with that stage's texture,
+//! and each leaf node `leaf.<i>` draws it. A primitive's base collapses onto the leaf's origin
+//! and its own targets expand it (`<stage>`) and age it (`<stage>.mature`, `.senescent`), zero
+//! on the other primitives ([`target_names`]): morph weights belong to the mesh, so one
+//! weights channel per leaf and clip shows exactly one stage at a time (its `<stage>` weight 1,
+//! the others 0) in its current shape. Every client plays morph weights; a switch is a ramp of
+//! a few tenths of a millisecond ([`stage_ramp`]: a linear channel cannot jump, and a stepped
+//! one could not unfold the leaf), after which the new stage is shown whole.
 
 use super::{Clip, Interpolation, Track, TrackValues};
 use crate::leaves::STAGES;
@@ -75,9 +80,52 @@ impl SeasonTimes {
     }
 }
 
-/// Node name of leaf i's stage variant.
-pub fn variant_name(leaf: usize, stage: usize) -> String {
-    crate::names::leaf_stage(leaf, STAGES[stage].name)
+/// Targets each stage's primitive owns: shown, mature, senescent.
+pub const TARGETS_PER_STAGE: usize = 3;
+
+/// How long a stage switch takes at least, s: the old stage shrinks onto the leaf's origin
+/// while the new one grows from it. Far shorter than a frame (16.7 ms at 60 fps).
+pub const STAGE_RAMP_S: f64 = 1e-4;
+
+/// A switch at time t (in its clip) takes at least this fraction of t: ten times the
+/// tolerance within which Godot 3 takes two key times for one (`Math::is_equal_approx`,
+/// relative 10⁻⁵ above 1 s) and would merge the ramp's keys — tried: with 0.1 ms throughout,
+/// `lifecycle`'s switch at 26.9 s became a blend over seconds there. 3 ms at 30 s.
+pub const STAGE_RAMP_PER_S: f64 = 1e-4;
+
+/// The ramp of a switch at `t` s into its clip.
+pub fn stage_ramp(t: f64) -> f64 {
+    STAGE_RAMP_S.max(STAGE_RAMP_PER_S * t)
+}
+
+/// The leaf mesh's target names, in order: per stage `<stage>`, `<stage>.mature`,
+/// `<stage>.senescent`.
+pub fn target_names() -> Vec<String> {
+    STAGES
+        .iter()
+        .flat_map(|s| {
+            [
+                s.name.to_string(),
+                format!("{}.mature", s.name),
+                format!("{}.senescent", s.name),
+            ]
+        })
+        .collect()
+}
+
+/// Which stage a target slot belongs to and which of its targets it is (0 shown, 1 mature, 2
+/// senescent).
+pub fn slot_of(slot: usize) -> (usize, usize) {
+    (slot / TARGETS_PER_STAGE, slot % TARGETS_PER_STAGE)
+}
+
+/// A leaf's morph weights showing `stage` with shape weights `shape` (mature, senescent).
+pub fn stage_weights(stage: usize, shape: [f32; 2]) -> Vec<f32> {
+    let mut w = vec![0.0; STAGES.len() * TARGETS_PER_STAGE];
+    let first = stage * TARGETS_PER_STAGE;
+    w[first] = 1.0;
+    w[first + 1..first + TARGETS_PER_STAGE].copy_from_slice(&shape);
+    w
 }
 
 /// Stage the fall clips show: summer, as `lifecycle` shows it while the petals fall.
@@ -87,87 +135,65 @@ pub const FALL_STAGE: usize = 1;
 /// their petals collide with the mature leaves, so the clips show those, not the young shape
 /// of the default pose).
 pub fn mature_hold_tracks(leaves: usize, end: f32) -> Vec<Track> {
-    let mut out = Vec::new();
-    for leaf in 0..leaves {
-        for stage in 0..STAGES.len() {
-            let target = variant_name(leaf, stage);
-            out.push(Track {
-                target: target.clone(),
-                times: vec![0.0, end.max(1e-3)],
-                values: TrackValues::Weights {
-                    per_key: 2,
-                    values: vec![1.0, 0.0, 1.0, 0.0],
-                },
-                interpolation: Interpolation::Linear,
-            });
-            let shown = if stage == FALL_STAGE { 1.0 } else { 0.0 };
-            out.push(Track {
-                target,
-                times: vec![0.0],
-                values: TrackValues::Scale(vec![glam::Vec3::splat(shown)]),
-                interpolation: Interpolation::Step,
-            });
-        }
-    }
-    out
+    let held = stage_weights(FALL_STAGE, [1.0, 0.0]);
+    (0..leaves)
+        .map(|leaf| Track {
+            target: crate::names::leaf(leaf),
+            times: vec![0.0, end.max(1e-3)],
+            values: TrackValues::Weights {
+                per_key: held.len(),
+                values: [held.clone(), held.clone()].concat(),
+            },
+            interpolation: Interpolation::Linear,
+        })
+        .collect()
 }
 
-/// Tracks for `leaves` leaves, every key shifted by `offset` seconds.
+/// Key times of the season, s from its start: the shape's corners (t0 only when it is after
+/// 0; the hold's end only when it is after t1) and each stage switch's ramp.
+fn key_times(times: &SeasonTimes, offset: f64) -> Vec<f64> {
+    let mut keys = vec![0.0, times.unfold, times.mature, times.senescent];
+    if times.ageing_start > times.mature {
+        keys.push(times.ageing_start);
+    }
+    for &start in &times.stage_starts[1..] {
+        keys.extend([start - stage_ramp(offset + start), start]);
+    }
+    keys.retain(|&t| t >= 0.0);
+    keys.sort_by(f64::total_cmp);
+    keys
+}
+
+/// Tracks for `leaves` leaves, every key shifted by `offset` seconds: one weights track per
+/// leaf, linear, keyed at the shape's corners and the stage switches (the weights between keys
+/// are then exactly the two-phase shape weights, and the stage shown is the one started last).
 pub fn tracks(leaves: usize, times: &SeasonTimes, offset: f64) -> Vec<Track> {
-    let mut out = Vec::new();
-    let mut weight_times = vec![];
-    let mut weight_values = vec![];
-    for (k, t) in [
-        0.0,
-        times.unfold,
-        times.mature,
-        times.ageing_start,
-        times.senescent,
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        // Key 0 holds the young shape until t0 and is needed only when t0 > 0 (compared as the
-        // f32 that is written, so a tiny t0 cannot give two keys at one time).
-        let t0_is_zero = (offset + times.unfold) as f32 <= offset as f32;
-        if (k == 0 && t0_is_zero) || (k == 3 && times.ageing_start <= times.mature) {
+    let mut key_at: Vec<f32> = Vec::new();
+    let mut values = Vec::new();
+    for t in key_times(times, offset) {
+        // Compared as the f32 that is written, so close keys cannot give two at one time.
+        let at = (offset + t) as f32;
+        if key_at.last().is_some_and(|&last| at <= last) {
             continue;
         }
-        weight_times.push((offset + t) as f32);
-        weight_values.extend(times.weights(t).map(|w| w as f32));
+        key_at.push(at);
+        values.extend(stage_weights(
+            times.stage_at(t),
+            times.weights(t).map(|w| w as f32),
+        ));
     }
-    for leaf in 0..leaves {
-        for stage in 0..STAGES.len() {
-            let target = variant_name(leaf, stage);
-            out.push(Track {
-                target: target.clone(),
-                times: weight_times.clone(),
-                values: TrackValues::Weights {
-                    per_key: 2,
-                    values: weight_values.clone(),
-                },
-                interpolation: Interpolation::Linear,
-            });
-            let (scale_times, scales): (Vec<f32>, Vec<glam::Vec3>) = times
-                .stage_starts
-                .iter()
-                .enumerate()
-                .map(|(k, &start)| {
-                    (
-                        (offset + start) as f32,
-                        glam::Vec3::splat(if k == stage { 1.0 } else { 0.0 }),
-                    )
-                })
-                .unzip();
-            out.push(Track {
-                target,
-                times: scale_times,
-                values: TrackValues::Scale(scales),
-                interpolation: Interpolation::Step,
-            });
-        }
-    }
-    out
+    let per_key = STAGES.len() * TARGETS_PER_STAGE;
+    (0..leaves)
+        .map(|leaf| Track {
+            target: crate::names::leaf(leaf),
+            times: key_at.clone(),
+            values: TrackValues::Weights {
+                per_key,
+                values: values.clone(),
+            },
+            interpolation: Interpolation::Linear,
+        })
+        .collect()
 }
 
 /// The `seasons` clip of a table. A leafless plant (a magnolia in flower) still has the clip,
@@ -210,6 +236,34 @@ mod tests {
         let still = still_track("stem", 8.0);
         assert_eq!(still.times, vec![0.0, 8.0]);
         assert_eq!(still.values, TrackValues::Scale(vec![glam::Vec3::ONE; 2]));
+    }
+
+    #[test]
+    fn each_switch_shows_the_new_stage_whole_after_a_ramp_no_client_merges() {
+        let times = SeasonTimes::new(0.5, 3.0, 8.0);
+        for offset in [0.0, 25.0, 90.0] {
+            let track = &tracks(1, &times, offset)[0];
+            let TrackValues::Weights { per_key, values } = &track.values else {
+                panic!("a weights track");
+            };
+            let shown = |k: usize| -> Vec<usize> {
+                (0..STAGES.len())
+                    .filter(|&s| values[k * per_key + s * TARGETS_PER_STAGE] == 1.0)
+                    .collect()
+            };
+            for (k, &t) in track.times.iter().enumerate() {
+                let stage = times.stage_at(f64::from(t) - offset + 1e-9);
+                assert_eq!(shown(k), vec![stage], "t = {t}");
+            }
+            for &start in &times.stage_starts[1..] {
+                let at = (offset + start) as f32;
+                let k = track.times.iter().position(|&t| t == at).expect("a key");
+                let gap = f64::from(at - track.times[k - 1]);
+                // Godot 3 merges key times within 1e-5 of their value.
+                assert!(gap > 1e-5 * f64::from(at) && gap < 0.01, "{gap} at {at}");
+                assert_ne!(shown(k), shown(k - 1));
+            }
+        }
     }
 
     #[test]

@@ -35,6 +35,18 @@ const nodePoints = (scene) => {
   });
   return out;
 };
+// Each leaf's season-stage meshes (three.js makes one per primitive, under the leaf's group,
+// each with its stage's material): their world bounds with the morphs applied, by stage.
+const leafStages = (scene) => {
+  const out = {};
+  scene.traverse((o) => {
+    if (!o.isMesh || o.isSkinnedMesh || !o.material || !/\.leaf\.[a-z]+$/.test(o.material.name)) return;
+    const leaf = o.parent.userData.name ?? o.parent.name;
+    const box = new THREE.Box3().setFromObject(o, true);
+    (out[leaf] ??= {})[o.material.name.split('.').pop()] = [...box.min.toArray(), ...box.max.toArray()];
+  });
+  return out;
+};
 window.check = async (url) => {
   const gltf = await new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).loadAsync(url);
   const names = [];
@@ -76,15 +88,16 @@ window.check = async (url) => {
       });
       skinnedBounds.push(each);
     }
-    const points = [];
+    const points = [], stages = [];
     for (let k = 0; k < SAMPLES; k++) {
       action.reset().play(); // a finished, clamped action is paused: start it again
       mixer.setTime(clip.duration * k / (SAMPLES - 1));
       gltf.scene.updateMatrixWorld(true);
       points.push(nodePoints(gltf.scene));
+      stages.push(leafStages(gltf.scene));
     }
     action.stop();
-    clips.push({ name: clip.name, duration: clip.duration, tracks: clip.tracks.length, bounds, skinnedBounds, points });
+    clips.push({ name: clip.name, duration: clip.duration, tracks: clip.tracks.length, bounds, skinnedBounds, points, stages });
   }
   const r = new THREE.WebGLRenderer();
   r.setSize(64, 64);
