@@ -258,11 +258,7 @@ fn a_new_species_needs_no_code_change() {
     t["common_name"] = json!("Crocus-like test flower");
     t["flower"]["whorls"][0]["count"] = json!(5);
     let (_, out) = build_written(dir.path(), "my_crocus.json", &t);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "build my_crocus.json");
     let (doc, _, _) = gltf::import(dir.path().join("my_crocus.glb")).unwrap();
     assert_eq!(
         doc.nodes()

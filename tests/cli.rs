@@ -79,11 +79,7 @@ fn preview_renders_a_frame_and_a_contact_sheet_from_the_file() {
         "-o",
         frame.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "preview of the tulip");
     let img = image::open(&frame).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (96, 96));
     // The yellow flower is in the picture.
@@ -129,11 +125,7 @@ fn build_writes_previews_and_prints_the_fall_report() {
         "-o",
         dir.path().to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "build lily --previews --report");
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("[1/1] lily") && text.contains("built 1 species"),
@@ -223,11 +215,7 @@ fn preview(args: &[&str]) -> (std::process::Output, image::RgbImage, tempfile::T
     all.extend_from_slice(args);
     all.extend_from_slice(&["--size", "120", "-o", png.to_str().unwrap()]);
     let out = run(&all);
-    assert!(
-        out.status.success(),
-        "{all:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, &all);
     let img = image::open(&png).unwrap().to_rgb8();
     (out, img, dir)
 }
@@ -544,11 +532,7 @@ fn bundled_species_build_from_any_folder_and_species_dir_overrides() {
     };
     // No species/ here: the tables are inside the binary.
     let out = run_in(&["build", "lily", "-o", "."]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "build lily outside the repository");
     assert!(dir.path().join("lily.glb").exists());
     // A wrong name lists what exists and says how to use a folder.
     let out = run_in(&["build", "rosa"]);
@@ -565,11 +549,7 @@ fn bundled_species_build_from_any_folder_and_species_dir_overrides() {
     std::fs::create_dir(&tables).unwrap();
     std::fs::copy(table_path("tulip"), tables.join("rose.json")).unwrap();
     let out = run_in(&["build", "rose", "--species-dir", "tables", "-o", "."]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "build rose --species-dir tables");
     assert!(dir.path().join("rose.glb").exists());
     let out = run_in(&["build", "tulip", "--species-dir", "tables"]);
     let err = String::from_utf8_lossy(&out.stderr);

@@ -20,12 +20,7 @@ fn build(dir: &Path, species: &[&str], compress: bool) {
     if compress {
         cmd.arg("--compress");
     }
-    let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_ok(&mut cmd);
 }
 
 fn json_of(file: &Path) -> Value {
@@ -196,11 +191,7 @@ fn every_compressed_plant_is_no_larger_than_gltf_transform_optimize_of_its_defau
             .args(["--compress", "meshopt", "--texture-compress", "webp"])
             .output()
             .expect("run node");
-        assert!(
-            out.status.success(),
-            "gltf-transform on {name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_success(&out, format!("gltf-transform on {name}"));
         let size = |p: PathBuf| std::fs::metadata(p).unwrap().len();
         let (ours, reference) = (size(packed.path().join(&file)), size(reference));
         eprintln!(

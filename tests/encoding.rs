@@ -104,15 +104,10 @@ fn rotations_read_back_within_the_16_bit_rounding_and_translations_exactly() {
 #[test]
 fn a_smaller_texture_size_downsamples_every_larger_image() {
     let dir = tempfile::tempdir().unwrap();
-    let out = florigen()
-        .args(["build", "tulip", "--texture-size", "128", "-o"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        florigen()
+            .args(["build", "tulip", "--texture-size", "128", "-o"])
+            .arg(dir.path()),
     );
     let asset = gltf_reader::load(&dir.path().join("tulip.glb")).unwrap();
     assert!(asset.images.len() >= 7);

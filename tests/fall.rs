@@ -682,17 +682,12 @@ fn a_table_on_soil_says_so_or_not_and_builds_the_same_bytes() {
         soil.len() >= 4,
         "the tulip, lily, gardenia and orchid: {soil:?}"
     );
-    let out = florigen()
-        .arg("build")
-        .args(soil.iter().map(|(_, p)| p))
-        .arg("-o")
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        florigen()
+            .arg("build")
+            .args(soil.iter().map(|(_, p)| p))
+            .arg("-o")
+            .arg(dir.path()),
     );
     for (name, _) in &soil {
         assert!(
@@ -715,17 +710,12 @@ fn a_file_on_water_says_so_and_its_preview_draws_water() {
         let on_water = water.contains(&name);
         assert_eq!(asset.stands_in_water, on_water, "{name}");
         let png = dir.path().join(format!("{name}.png"));
-        let out = florigen()
-            .arg("preview")
-            .arg(glb(name))
-            .args(["--size", "64", "-o"])
-            .arg(&png)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        run_ok(
+            florigen()
+                .arg("preview")
+                .arg(glb(name))
+                .args(["--size", "64", "-o"])
+                .arg(&png),
         );
         let image = image::open(&png).unwrap().to_rgb8();
         let (mut red, mut blue) = (0.0, 0.0);

@@ -376,15 +376,10 @@ fn arrangements_place_leaves_by_their_rule() {
 fn build_raceme(dir: &std::path::Path) -> std::path::PathBuf {
     let path = dir.join("raceme.json");
     std::fs::write(&path, serde_json::to_string(&raceme_of_12()).unwrap()).unwrap();
-    let out = florigen()
-        .args(["build", path.to_str().unwrap(), "-o"])
-        .arg(dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        florigen()
+            .args(["build", path.to_str().unwrap(), "-o"])
+            .arg(dir),
     );
     dir.join("raceme.glb")
 }

@@ -15,15 +15,10 @@ fn skinned_dir() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().expect("temp dir");
-        let out = florigen()
-            .args(["build", "--layout", "skinned", "-o"])
-            .arg(dir.path())
-            .output()
-            .expect("run florigen");
-        assert!(
-            out.status.success(),
-            "skinned build failed: {}",
-            String::from_utf8_lossy(&out.stderr)
+        run_ok(
+            florigen()
+                .args(["build", "--layout", "skinned", "-o"])
+                .arg(dir.path()),
         );
         dir
     })

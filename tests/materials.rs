@@ -124,15 +124,10 @@ fn meshes_with_a_normal_map_carry_unit_tangents_with_a_handedness_sign() {
 #[test]
 fn core_materials_write_no_extension_and_keep_colours_and_normal_maps_validator_clean() {
     let dir = tempfile::tempdir().unwrap();
-    let out = florigen()
-        .args(["build", "gardenia", "lotus", "--materials", "core", "-o"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_ok(
+        florigen()
+            .args(["build", "gardenia", "lotus", "--materials", "core", "-o"])
+            .arg(dir.path()),
     );
     let files: Vec<_> = ["gardenia", "lotus"]
         .iter()

@@ -333,17 +333,7 @@ fn a_built_peltate_lotus_validates_and_its_leaves_follow_the_patches() {
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("lotus.json");
     std::fs::write(&table, lotus_peltate_json().to_string()).unwrap();
-    let out = florigen()
-        .args(["build", "-o"])
-        .arg(dir.path())
-        .arg(&table)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_ok(florigen().args(["build", "-o"]).arg(dir.path()).arg(&table));
     let file = dir.path().join("lotus.glb");
     for report in validate(std::slice::from_ref(&file)) {
         assert_eq!(

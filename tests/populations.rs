@@ -34,18 +34,13 @@ fn has(problems: &[TableProblem], path: &str, fragment: &str) -> bool {
 /// Builds the population table with extra arguments into `out`; panics on failure. Returns
 /// what it printed on stderr.
 fn build(out: &Path, args: &[&str]) -> String {
-    let run = florigen()
-        .arg("build")
-        .arg(population_path())
-        .args(args)
-        .arg("-o")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "build {args:?}: {}",
-        String::from_utf8_lossy(&run.stderr)
+    let run = run_ok(
+        florigen()
+            .arg("build")
+            .arg(population_path())
+            .args(args)
+            .arg("-o")
+            .arg(out),
     );
     String::from_utf8_lossy(&run.stderr).into_owned()
 }
@@ -471,18 +466,13 @@ fn a_table_without_ranges_makes_the_same_plant_for_every_seed_and_the_build_says
     let table = typical.path().join("plain.json");
     std::fs::write(&table, serde_json::to_string(&plain).unwrap()).unwrap();
     let run = |dir: &Path, args: &[&str]| {
-        let out = florigen()
-            .arg("build")
-            .arg(&table)
-            .args(args)
-            .arg("-o")
-            .arg(dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        let out = run_ok(
+            florigen()
+                .arg("build")
+                .arg(&table)
+                .args(args)
+                .arg("-o")
+                .arg(dir),
         );
         String::from_utf8_lossy(&out.stderr).into_owned()
     };

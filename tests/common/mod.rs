@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 /// Every table in `species/` (but the schema), sorted: per-species tests run over all of them,
@@ -67,21 +67,28 @@ pub fn florigen() -> Command {
     cmd
 }
 
+/// Runs a command and fails the test, with the command line and its stderr, unless it succeeds.
+pub fn run_ok(cmd: &mut Command) -> Output {
+    let out = cmd.output().expect("run the command");
+    assert_success(&out, &*cmd);
+    out
+}
+
+/// Fails the test, saying what ran and its stderr, unless `out` is a success.
+pub fn assert_success(out: &Output, what: impl std::fmt::Debug) {
+    assert!(
+        out.status.success(),
+        "{what:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// Builds every bundled species once into a temporary folder and returns it.
 pub fn built() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let dir = tempfile::tempdir().expect("temp dir");
-        let out = florigen()
-            .args(["build", "-o"])
-            .arg(dir.path())
-            .output()
-            .expect("run florigen");
-        assert!(
-            out.status.success(),
-            "build failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        run_ok(florigen().args(["build", "-o"]).arg(dir.path()));
         dir
     })
     .path()
