@@ -188,14 +188,13 @@ type SparseKey = (usize, Vec<u8>, Vec<u8>, bool);
 /// The rows where a morph target's position or normal deltas are not zero, if so few that a
 /// sparse accessor is smaller (fewer than a third of the vertices; a part's own target in the
 /// skinned layout's merged mesh), and at least one (a sparse accessor needs one).
-/// Mesh `m`'s default morph weights: those every node drawing it has (a leaf's: its spring
-/// stage shown, young), else zeros. Clients that read a mesh's weights rather than its node's
+/// Mesh `m`'s default morph weights: those every node drawing it has (the spring stage of a
+/// leaf: shown, young), else zeros. Clients that read a mesh's weights rather than its node's
 /// then still draw the default pose.
 fn default_weights(scene: &Scene, m: usize) -> Vec<f32> {
     let targets = scene.meshes[m].targets.len();
     let mut users = scene.nodes.iter().filter(|n| n.mesh == Some(m));
-    let first = users.next().map(|n| &n.weights);
-    match first {
+    match users.next().map(|n| &n.weights) {
         Some(w) if w.len() == targets && users.all(|n| &n.weights == w) => w.clone(),
         _ => vec![0.0; targets],
     }
@@ -740,24 +739,110 @@ impl Writer {
     }
 
     fn write_meshes(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        use json::mesh::Semantic;
         for (m, mesh) in scene.meshes.iter().enumerate() {
-            let names: Vec<&str> = mesh.targets.iter().map(|t| t.name.as_str()).collect();
-            let mut primitives = Vec::new();
-            for prim in mesh.primitives() {
-                let own: Vec<&str> = prim.targets.iter().map(|t| t.name.as_str()).collect();
-                if own != names {
-                    // Morph weights belong to the mesh: every primitive has the same targets.
-                    return Err(WriteError::Inconsistent(format!(
-                        "mesh {}: primitives with targets {names:?} and {own:?}",
-                        mesh.name
-                    )));
-                }
-                primitives.push(self.primitive(scene, &mesh.name, prim)?);
+            let s = &mesh.surface;
+            let what = |part: &str| format!("mesh {} {part}", mesh.name);
+            let mut attributes = BTreeMap::new();
+            attributes.insert(
+                Valid(Semantic::Positions),
+                self.vec3s(&s.positions, true, &what("POSITION"))?,
+            );
+            attributes.insert(
+                Valid(Semantic::Normals),
+                self.normals(&s.normals, true, &what("NORMAL"))?,
+            );
+            if !mesh.tangents.is_empty() {
+                let flat: Vec<f32> = mesh.tangents.iter().flat_map(|t| t.to_array()).collect();
+                let tangents = self.accessor(
+                    Data::F32(&flat),
+                    json::accessor::Type::Vec4,
+                    Some(json::buffer::Target::ArrayBuffer),
+                    false,
+                    &what("TANGENT"),
+                )?;
+                attributes.insert(Valid(Semantic::Tangents), tangents);
             }
-            let has_targets = !names.is_empty();
+            // Texture coordinates only where a texture reads them (unused data is flagged).
+            if scene.materials[mesh.material].texture.is_some() {
+                let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
+                // Normalized u16 where every coordinate lies in [0, 1] (1/65535 of the
+                // texture, under a texel of the largest image), half the bytes of f32.
+                let data = if uvs.iter().all(|u| (0.0..=1.0).contains(u)) {
+                    Data::U16Normalized(&uvs)
+                } else {
+                    Data::F32(&uvs)
+                };
+                let uv = self.accessor(
+                    data,
+                    json::accessor::Type::Vec2,
+                    Some(json::buffer::Target::ArrayBuffer),
+                    false,
+                    &what("TEXCOORD_0"),
+                )?;
+                attributes.insert(Valid(Semantic::TexCoords(0)), uv);
+            }
+            if !mesh.skinning.is_empty() {
+                self.write_skinning(mesh, &mut attributes)?;
+            }
+            let element = Some(json::buffer::Target::ElementArrayBuffer);
+            let indices = if s.positions.len() <= u16::MAX as usize {
+                let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
+                self.accessor(
+                    Data::U16(&short),
+                    json::accessor::Type::Scalar,
+                    element,
+                    false,
+                    &what("indices"),
+                )?
+            } else {
+                self.accessor(
+                    Data::U32(&s.indices),
+                    json::accessor::Type::Scalar,
+                    element,
+                    false,
+                    &what("indices"),
+                )?
+            };
+            let mut targets = Vec::new();
+            for t in &mesh.targets {
+                let rows = sparse_rows(&t.position_deltas, &t.normal_deltas);
+                let (positions, normals) = match rows {
+                    // Zero normal deltas (the target that shows a leaf's season stage) as zero
+                    // positions, bounds and all (allowed on normal deltas): one accessor,
+                    // shared with the stage's collapsed base.
+                    None if t.normal_deltas.iter().all(|n| *n == Vec3::ZERO) => (
+                        self.vec3s(&t.position_deltas, true, &what(&t.name))?,
+                        self.vec3s(&t.normal_deltas, true, &what(&t.name))?,
+                    ),
+                    Some(rows) => (
+                        self.sparse_vec3s(&t.position_deltas, &rows, true)?,
+                        self.sparse_vec3s(&t.normal_deltas, &rows, false)?,
+                    ),
+                    None => (
+                        self.vec3s(&t.position_deltas, true, &what(&t.name))?,
+                        self.normals(&t.normal_deltas, false, &what(&t.name))?,
+                    ),
+                };
+                targets.push(json::mesh::MorphTarget {
+                    positions: Some(positions),
+                    normals: Some(normals),
+                    tangents: None,
+                });
+            }
+            let names: Vec<&str> = mesh.targets.iter().map(|t| t.name.as_str()).collect();
+            let has_targets = !targets.is_empty();
             self.root.push(json::Mesh {
                 name: Some(mesh.name.clone()),
-                primitives,
+                primitives: vec![json::mesh::Primitive {
+                    attributes,
+                    indices: Some(indices),
+                    material: Some(json::Index::new(mesh.material as u32)),
+                    mode: Valid(json::mesh::Mode::Triangles),
+                    targets: has_targets.then_some(targets),
+                    extensions: None,
+                    extras: None,
+                }],
                 weights: has_targets.then(|| default_weights(scene, m)),
                 extensions: None,
                 extras: if has_targets {
@@ -768,118 +853,6 @@ impl Writer {
             });
         }
         Ok(())
-    }
-
-    /// One primitive of mesh `name`: `mesh`'s surface, targets and material.
-    fn primitive(
-        &mut self,
-        scene: &Scene,
-        name: &str,
-        mesh: &crate::scene::Mesh,
-    ) -> Result<json::mesh::Primitive, WriteError> {
-        use json::mesh::Semantic;
-        let s = &mesh.surface;
-        let what = |part: &str| format!("mesh {name} {part}");
-        let mut attributes = BTreeMap::new();
-        attributes.insert(
-            Valid(Semantic::Positions),
-            self.vec3s(&s.positions, true, &what("POSITION"))?,
-        );
-        attributes.insert(
-            Valid(Semantic::Normals),
-            self.normals(&s.normals, true, &what("NORMAL"))?,
-        );
-        if !mesh.tangents.is_empty() {
-            let flat: Vec<f32> = mesh.tangents.iter().flat_map(|t| t.to_array()).collect();
-            let tangents = self.accessor(
-                Data::F32(&flat),
-                json::accessor::Type::Vec4,
-                Some(json::buffer::Target::ArrayBuffer),
-                false,
-                &what("TANGENT"),
-            )?;
-            attributes.insert(Valid(Semantic::Tangents), tangents);
-        }
-        // Texture coordinates only where a texture reads them (unused data is flagged).
-        if scene.materials[mesh.material].texture.is_some() {
-            let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
-            // Normalized u16 where every coordinate lies in [0, 1] (1/65535 of the
-            // texture, under a texel of the largest image), half the bytes of f32.
-            let data = if uvs.iter().all(|u| (0.0..=1.0).contains(u)) {
-                Data::U16Normalized(&uvs)
-            } else {
-                Data::F32(&uvs)
-            };
-            let uv = self.accessor(
-                data,
-                json::accessor::Type::Vec2,
-                Some(json::buffer::Target::ArrayBuffer),
-                false,
-                &what("TEXCOORD_0"),
-            )?;
-            attributes.insert(Valid(Semantic::TexCoords(0)), uv);
-        }
-        if !mesh.skinning.is_empty() {
-            self.write_skinning(mesh, &mut attributes)?;
-        }
-        let element = Some(json::buffer::Target::ElementArrayBuffer);
-        let indices = if s.positions.len() <= u16::MAX as usize {
-            let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
-            self.accessor(
-                Data::U16(&short),
-                json::accessor::Type::Scalar,
-                element,
-                false,
-                &what("indices"),
-            )?
-        } else {
-            self.accessor(
-                Data::U32(&s.indices),
-                json::accessor::Type::Scalar,
-                element,
-                false,
-                &what("indices"),
-            )?
-        };
-        let mut targets = Vec::new();
-        for t in &mesh.targets {
-            let rows = sparse_rows(&t.position_deltas, &t.normal_deltas);
-            let (positions, normals) = match rows {
-                // Zero normal deltas (a leaf stage's targets on the other stages, and the target
-                // that shows a stage) as the zero positions, bounds and all (allowed on normal
-                // deltas): one accessor, shared with the collapsed base.
-                None if t.normal_deltas.iter().all(|n| *n == Vec3::ZERO) => {
-                    let normals = self.vec3s(&t.normal_deltas, true, &what(&t.name))?;
-                    (
-                        self.vec3s(&t.position_deltas, true, &what(&t.name))?,
-                        normals,
-                    )
-                }
-                Some(rows) => (
-                    self.sparse_vec3s(&t.position_deltas, &rows, true)?,
-                    self.sparse_vec3s(&t.normal_deltas, &rows, false)?,
-                ),
-                None => (
-                    self.vec3s(&t.position_deltas, true, &what(&t.name))?,
-                    self.normals(&t.normal_deltas, false, &what(&t.name))?,
-                ),
-            };
-            targets.push(json::mesh::MorphTarget {
-                positions: Some(positions),
-                normals: Some(normals),
-                tangents: None,
-            });
-        }
-        let has_targets = !targets.is_empty();
-        Ok(json::mesh::Primitive {
-            attributes,
-            indices: Some(indices),
-            material: Some(json::Index::new(mesh.material as u32)),
-            mode: Valid(json::mesh::Mode::Triangles),
-            targets: has_targets.then_some(targets),
-            extensions: None,
-            extras: None,
-        })
     }
 
     fn write_nodes(&mut self, scene: &Scene) -> Result<(), WriteError> {
@@ -1349,7 +1322,6 @@ mod tests {
                 material: 0,
                 tangents: vec![],
                 skinning: vec![],
-                more: vec![],
             }],
             materials: vec![Material {
                 name: "petal".into(),

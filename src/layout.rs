@@ -9,16 +9,13 @@
 //! the tests can compare the two layouts' files vertex for vertex. What it keeps exact:
 //! - **Motion.** Each joint is the very node the clips already animate (same name, same parent,
 //!   same rest transform); each vertex rides wholly on the joint of the part it came from, bound
-//!   by `B_j`, that joint's rest world matrix with any zero scale taken as 1 (a node may rest
-//!   hidden at scale 0, and a bind matrix must be invertible). The merged
+//!   by `B_j`, that joint's rest world matrix with any zero scale taken as 1 (a leaf's hidden
+//!   season stages are scaled to 0 at rest, and a bind matrix must be invertible). The merged
 //!   mesh stores `B_j·p`, the skin `B_j⁻¹`, so a skinned vertex is `W_j(t)·B_j⁻¹·B_j·p =
-//!   W_j(t)·p`, what the node layout draws. A part scaled to 0 collapses its vertices onto its
+//!   W_j(t)·p`, what the node layout draws. A stage scaled to 0 collapses its vertices onto its
 //!   joint's origin, as it does there: the file is drawn with degenerate triangles, not hidden.
 //!   Its joint *rests* at [`HIDDEN_REST_SCALE`] rather than 0 (Godot 3 cannot invert a zero
-//!   rest and would never show the part), a difference of that fraction of the part's size.
-//! - **Primitives.** A mesh of several primitives (a leaf: one per season stage, each its own
-//!   material) gives one part per primitive, each in its material's merged mesh with the
-//!   targets not zero on it; the stages then switch by weights here as in the node layout.
+//!   rest and would never show the stage), a difference of that fraction of the part's size.
 //! - **Bloom.** Morph targets are linear, so each part's targets become targets of the merged
 //!   mesh that are non-zero only on that part's vertices (`<node>.<target>`, e.g.
 //!   `petal.0.1.bloom`); one weights channel per merged mesh and clip carries every part's
@@ -85,32 +82,13 @@ pub enum LayoutError {
     EmptyClip(String),
 }
 
-/// A source part of a merged mesh: the node it was drawn by, which primitive of that node's mesh,
-/// which of the mesh's targets it carries (`slots`), and its first vertex and first target in
-/// the merged mesh.
+/// A source part of a merged mesh: the node it was drawn by and its first vertex and first
+/// target in the merged mesh.
 struct Part {
     node: usize,
-    primitive: usize,
-    /// The mesh's target indices this part carries: all of them for a one-primitive mesh; of a
-    /// mesh with several (a leaf's season stages), those not zero on this primitive — the
-    /// others would add nothing to its vertices, so dropping them is exact.
-    slots: Vec<usize>,
     first_vertex: usize,
     first_target: usize,
     targets: usize,
-}
-
-impl Part {
-    /// The part's source primitive.
-    fn source<'a>(&self, scene: &'a Scene) -> &'a Mesh {
-        let mesh = &scene.meshes[scene.nodes[self.node].mesh.expect("a part")];
-        mesh.primitives().nth(self.primitive).expect("a primitive")
-    }
-
-    /// The carried slots of a full set of mesh weights.
-    fn pick(&self, weights: &[f32]) -> Vec<f32> {
-        self.slots.iter().map(|&k| weights[k]).collect()
-    }
 }
 
 /// The tree's nodes in the skinned file: which old nodes stay (all but skinned-mesh holders),
@@ -146,7 +124,7 @@ pub fn skinned(scene: &Scene) -> Result<Scene, LayoutError> {
         .collect();
     let mut merged: Vec<(usize, Vec<Part>)> = Vec::new();
     for material in 0..scene.materials.len() {
-        let users: Vec<(usize, usize)> = tree
+        let users: Vec<usize> = tree
             .kept
             .iter()
             .copied()
@@ -158,12 +136,10 @@ pub fn skinned(scene: &Scene) -> Result<Scene, LayoutError> {
                     .filter(|(_, n)| n.skin.is_some())
                     .map(|(i, _)| i),
             )
-            .flat_map(|i| {
-                let mesh = scene.nodes[i].mesh.map(|m| &scene.meshes[m]);
-                mesh.into_iter()
-                    .flat_map(|m| m.primitives().enumerate())
-                    .filter(|(_, p)| p.material == material)
-                    .map(move |(k, _)| (i, k))
+            .filter(|&i| {
+                scene.nodes[i]
+                    .mesh
+                    .is_some_and(|m| scene.meshes[m].material == material)
             })
             .collect();
         if users.is_empty() {
@@ -230,10 +206,10 @@ fn bind_local(node: &Node) -> DMat4 {
     )
 }
 
-/// The rest scale of a joint whose node rests at scale 0 (a hidden part): small enough
+/// The rest scale of a joint whose node rests at scale 0 (a hidden season stage): small enough
 /// to hide it (a 20 cm leaf becomes 2 µm), but not 0, because engines that store bone animation
 /// relative to the bone's rest (Godot 3 does) invert the rest transform: with a zero rest scale
-/// they cannot, and the part would never show. Its clips still scale it to 0 or 1.
+/// they cannot, and the stage would never show. Its clips still scale it to 0 or 1.
 pub const HIDDEN_REST_SCALE: f32 = 1e-5;
 
 /// The node as a joint: same name, transform (a zero rest scale as [`HIDDEN_REST_SCALE`]) and
@@ -278,8 +254,9 @@ struct Placing {
     skinning: Vec<VertexSkin>,
 }
 
-fn placing(scene: &Scene, tree: &Tree, i: usize, mesh: &Mesh) -> Result<Placing, LayoutError> {
+fn placing(scene: &Scene, tree: &Tree, i: usize) -> Result<Placing, LayoutError> {
     let node = &scene.nodes[i];
+    let mesh = &scene.meshes[node.mesh.expect("users carry a mesh")];
     let vertices = mesh.surface.positions.len();
     let (matrix, skinning) = match node.skin {
         None => {
@@ -345,13 +322,13 @@ fn rebind(
     Ok((common.unwrap_or(DMat4::IDENTITY), skinning))
 }
 
-/// The merged mesh of every part drawn in `material` (`users`: old node indices and which
-/// primitive of their mesh), and where each part went in it.
+/// The merged mesh of every part drawn in `material` (`users`, old node indices), and where
+/// each part went in it.
 fn merge(
     scene: &Scene,
     tree: &Tree,
     material: usize,
-    users: &[(usize, usize)],
+    users: &[usize],
 ) -> Result<(Mesh, Vec<Part>), LayoutError> {
     let name = scene.materials[material].name.clone();
     let mut mesh = Mesh {
@@ -361,52 +338,35 @@ fn merge(
         material,
         tangents: Vec::new(),
         skinning: Vec::new(),
-        more: Vec::new(),
     };
-    let mut parts: Vec<Part> = users
+    let total: usize = users
         .iter()
-        .map(|&(node, primitive)| {
-            let whole = &scene.meshes[scene.nodes[node].mesh.expect("a user")];
-            let source = whole.primitives().nth(primitive).expect("a primitive");
-            let slots = (0..source.targets.len())
-                .filter(|&k| whole.more.is_empty() || !source.targets[k].is_zero())
-                .collect();
-            Part {
-                node,
-                primitive,
-                targets: 0,
-                slots,
-                first_vertex: 0,
-                first_target: 0,
-            }
+        .map(|&i| {
+            scene.meshes[scene.nodes[i].mesh.expect("a user")]
+                .surface
+                .positions
+                .len()
         })
-        .collect();
-    let total: usize = parts
-        .iter()
-        .map(|p| p.source(scene).surface.positions.len())
         .sum();
-    for p in &mut parts {
-        let source = p.source(scene);
-        let place = placing(scene, tree, p.node, source)?;
-        p.first_vertex = mesh.surface.positions.len();
-        p.first_target = mesh.targets.len();
-        p.targets = p.slots.len();
-        let name = &scene.nodes[p.node].name;
-        append(&mut mesh, source, &p.slots, &place, name, total);
+    let mut parts = Vec::new();
+    for &i in users {
+        let source = &scene.meshes[scene.nodes[i].mesh.expect("a user")];
+        let place = placing(scene, tree, i)?;
+        let first_vertex = mesh.surface.positions.len();
+        parts.push(Part {
+            node: i,
+            first_vertex,
+            first_target: mesh.targets.len(),
+            targets: source.targets.len(),
+        });
+        append(&mut mesh, source, &place, &scene.nodes[i].name, total);
     }
     Ok((mesh, parts))
 }
 
-/// Appends `source`'s vertices, triangles and the targets in `slots` (each target zero outside
-/// this part's `total`-vertex span of the merged mesh), placed into bind space.
-fn append(
-    mesh: &mut Mesh,
-    source: &Mesh,
-    slots: &[usize],
-    place: &Placing,
-    node: &str,
-    total: usize,
-) {
+/// Appends `source`'s vertices, triangles and targets (each target zero outside this part's
+/// `total`-vertex span of the merged mesh), placed into bind space.
+fn append(mesh: &mut Mesh, source: &Mesh, place: &Placing, node: &str, total: usize) {
     let first = mesh.surface.positions.len();
     let point = |p: &Vec3| place.matrix.transform_point3(p.as_dvec3()).as_vec3();
     let vector = |d: &Vec3| place.matrix.transform_vector3(d.as_dvec3()).as_vec3();
@@ -423,7 +383,7 @@ fn append(
         xyz.extend(t.w)
     }));
     mesh.skinning.extend_from_slice(&place.skinning);
-    for target in slots.iter().map(|&k| &source.targets[k]) {
+    for target in &source.targets {
         let spread = |deltas: &[Vec3], f: &dyn Fn(&Vec3) -> Vec3| {
             let mut all = vec![Vec3::ZERO; total];
             for (k, d) in deltas.iter().enumerate() {
@@ -448,15 +408,17 @@ fn mesh_node(scene: &Scene, mesh: &Mesh, parts: &[Part], index: usize) -> Node {
         .unwrap_or(&mesh.name);
     let weights = parts
         .iter()
-        .flat_map(|p| p.pick(&default_weights(scene, p.node)))
+        .flat_map(|p| default_weights(&scene.nodes[p.node], p.targets))
         .collect();
     let listing: Vec<serde_json::Value> = parts
         .iter()
         .map(|p| {
-            let count = p.source(scene).surface.positions.len();
+            let count = scene.meshes[scene.nodes[p.node].mesh.expect("a part")]
+                .surface
+                .positions
+                .len();
             serde_json::json!({
                 "node": scene.nodes[p.node].name,
-                "primitive": p.primitive,
                 "first_vertex": p.first_vertex,
                 "vertices": count,
                 "first_target": p.first_target,
@@ -478,9 +440,7 @@ fn mesh_node(scene: &Scene, mesh: &Mesh, parts: &[Part], index: usize) -> Node {
 }
 
 /// A node's default weights, padded with zeros to its mesh's target count.
-fn default_weights(scene: &Scene, node: usize) -> Vec<f32> {
-    let node = &scene.nodes[node];
-    let targets = node.mesh.map_or(0, |m| scene.meshes[m].targets.len());
+fn default_weights(node: &Node, targets: usize) -> Vec<f32> {
     (0..targets)
         .map(|k| node.weights.get(k).copied().unwrap_or(0.0))
         .collect()
@@ -564,8 +524,8 @@ fn merged_weights(
     for &t in &times {
         for (p, source) in animated.clone().zip(&sources) {
             match source {
-                Some(track) => values.extend(p.pick(&sample_weights(track, t))),
-                None => values.extend(p.pick(&default_weights(scene, p.node))),
+                Some(track) => values.extend(sample_weights(track, t)),
+                None => values.extend(default_weights(&scene.nodes[p.node], p.targets)),
             }
         }
     }
@@ -687,7 +647,6 @@ mod tests {
             material: 0,
             tangents: Vec::new(),
             skinning,
-            more: Vec::new(),
         };
         let mut a = node("a", Some(0), vec![]);
         a.translation = Vec3::new(0.1, 0.3, 0.0);

@@ -22,6 +22,11 @@ pub fn leaf(i: usize) -> String {
     format!("leaf.{i}")
 }
 
+/// Leaf `i`'s variant for a season stage (`spring`, `summer`, …).
+pub fn leaf_stage(i: usize, stage: &str) -> String {
+    format!("leaf.{i}.{stage}")
+}
+
 /// The fall clip in a wind named `wind` (`calm`, `breeze`, `strong`).
 pub fn fall_clip(wind: &str) -> String {
     format!("fall_{wind}")

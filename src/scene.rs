@@ -75,18 +75,6 @@ pub struct Mesh {
     pub tangents: Vec<glam::Vec4>,
     /// Per vertex, its joints and weights if the mesh is skinned, else empty.
     pub skinning: Vec<VertexSkin>,
-    /// Further primitives of the same mesh, drawn with this one by every node that uses it
-    /// (each its own surface, material, tangents, and targets: as many as this one's, under the
-    /// same names, since morph weights belong to the mesh). Their own `name`, `skinning` and
-    /// `more` are unused. A leaf's season stages are such primitives.
-    pub more: Vec<Mesh>,
-}
-
-impl Mesh {
-    /// This mesh's primitives: itself, then `more`.
-    pub fn primitives(&self) -> impl Iterator<Item = &Mesh> {
-        std::iter::once(self).chain(&self.more)
-    }
 }
 
 #[derive(Clone, Debug)]
@@ -157,14 +145,6 @@ impl Scene {
 }
 
 impl MorphTarget {
-    /// Whether the target moves nothing (every delta zero).
-    pub fn is_zero(&self) -> bool {
-        self.position_deltas
-            .iter()
-            .chain(&self.normal_deltas)
-            .all(|d| *d == Vec3::ZERO)
-    }
-
     /// The difference `key − base`, vertex for vertex (same tessellation grid).
     pub fn between(name: &str, base: &Surface, key: &Surface) -> MorphTarget {
         assert_eq!(
@@ -406,10 +386,10 @@ impl Scene {
 }
 
 impl Scene {
-    /// Leaves: per leaf a node `leaf.<i>` at its place on its axis drawing the one leaf mesh,
-    /// whose primitives are the season stages (same geometry, each the stage's synthesised
-    /// texture), switched by morph weights ([`stage_primitive`]); in the default pose the spring
-    /// stage is shown in its young shape.
+    /// Leaves: per leaf a node `leaf.<i>` at its place on the stem holding one child per season
+    /// stage, `leaf.<i>.<stage>`, with that stage's mesh (same morphing geometry, the stage's
+    /// synthesised texture), shown by its `shown` weight ([`stage_mesh`]); only the spring child
+    /// is shown in the default pose.
     fn add_leaves(
         &mut self,
         table: &SpeciesTable,
@@ -421,7 +401,7 @@ impl Scene {
             return Vec::new();
         }
         let structure = crate::leaves::structure(table.seed);
-        let base = &set.surfaces[0];
+        let young = &set.surfaces[0];
         let shapes = key_targets(set, &LEAF_KEYS);
         let optics = table.leaves.optics.as_ref();
         // One relief for every stage: the veins do not move as the leaf turns.
@@ -432,36 +412,46 @@ impl Scene {
                 crate::relief::downsample(&height, size, size / NORMAL_MAP_SIZE)
             })
         });
-        let mut stages: Vec<Mesh> = crate::leaves::STAGES
+        let meshes: Vec<usize> = crate::leaves::STAGES
             .iter()
-            .enumerate()
-            .map(|(k, stage)| {
+            .map(|stage| {
                 let name = format!("leaf.{}", stage.name);
                 let image = crate::leaves::stage_texture(&structure, *stage, &table.leaves);
                 let tex = self.add_texture(&name, image);
                 let material = self.add_material(&name, Some(tex), [1.0; 4], 0.55);
                 self.dress(material, optics, relief, materials);
-                let mut primitive = stage_primitive(base, &shapes, k);
-                primitive.name = self.resource_name(&name);
-                primitive.material = material;
+                let mut mesh = stage_mesh(young, &shapes);
+                mesh.name = self.resource_name(&name);
+                mesh.material = material;
                 if self.materials[material].normal_texture.is_some() {
                     // Of the drawn (young) shape: the collapsed base has no tangent frame.
-                    primitive.tangents = base.tangents();
+                    mesh.tangents = young.tangents();
                 }
-                primitive
+                self.meshes.push(mesh);
+                self.meshes.len() - 1
             })
             .collect();
-        let mut mesh = stages.remove(0);
-        mesh.name = self.resource_name("leaf");
-        mesh.more = stages;
-        self.meshes.push(mesh);
-        let mesh = self.meshes.len() - 1;
         set.placements
             .iter()
-            .map(|placement| {
+            .enumerate()
+            .map(|(i, placement)| {
                 let mut leaf = node(placement);
-                leaf.mesh = Some(mesh);
-                leaf.weights = crate::animation::seasons::stage_weights(0, [0.0; 2]);
+                leaf.children = meshes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &mesh)| {
+                        let mut variant = node(&Placement {
+                            name: crate::animation::seasons::variant_name(i, k),
+                            translation: glam::DVec3::ZERO,
+                            rotation: glam::DQuat::IDENTITY,
+                            scale: 1.0,
+                        });
+                        variant.mesh = Some(mesh);
+                        // No extras: the stage is the last part of the name already.
+                        variant.weights = crate::animation::seasons::stage_weights(k, 0, [0.0; 2]);
+                        self.push_node(variant)
+                    })
+                    .collect();
                 self.push_node(leaf)
             })
             .collect()
@@ -607,46 +597,26 @@ impl Scene {
             material,
             tangents,
             skinning: Vec::new(),
-            more: Vec::new(),
         });
         self.meshes.len() - 1
     }
 }
 
-/// Season stage `stage`'s primitive of the leaf mesh (material 0 and no tangents until the
-/// caller sets them). Its base collapses every vertex onto the leaf's origin (degenerate
-/// triangles: nothing drawn); the stage's own targets are the young shape (`<stage>`, weight 1
-/// shows the stage) and the mature and senescent deltas (`<stage>.mature`, `.senescent`), and
-/// every other stage's targets are zero on it. Morphing is linear, so a stage is drawn exactly
-/// as the young shape plus its weighted deltas while its `<stage>` weight is 1, and not at all
-/// while it is 0; one weights channel per leaf then switches stages and ages the shape.
-fn stage_primitive(young: &Surface, shapes: &[MorphTarget], stage: usize) -> Mesh {
+/// A season stage's mesh (material 0, no tangents, unnamed until the caller sets them). Its
+/// base collapses every vertex onto the leaf's origin (degenerate triangles: nothing drawn);
+/// its targets are the mature and senescent deltas from the young shape (`mature`,
+/// `senescent`, as for every morphing part) and the young shape itself (`shown`). Morphing is
+/// linear, so with `shown` at 1 the stage is drawn exactly as the young shape plus its weighted
+/// deltas, and with every weight 0 not at all: one weights channel per stage node and clip
+/// then both ages the leaf and shows or hides the stage.
+fn stage_mesh(young: &Surface, shapes: &[MorphTarget]) -> Mesh {
     let n = young.positions.len();
-    let zero = |name: String| MorphTarget {
-        name,
-        position_deltas: vec![Vec3::ZERO; n],
+    let mut targets = shapes.to_vec();
+    targets.push(MorphTarget {
+        name: crate::animation::seasons::SHOWN_TARGET.into(),
+        position_deltas: young.positions.clone(),
         normal_deltas: vec![Vec3::ZERO; n],
-    };
-    let names = crate::animation::seasons::target_names();
-    let targets = names
-        .into_iter()
-        .enumerate()
-        .map(|(slot, name)| {
-            let (of, key) = crate::animation::seasons::slot_of(slot);
-            match (of == stage, key) {
-                (false, _) => zero(name),
-                (true, 0) => MorphTarget {
-                    name,
-                    position_deltas: young.positions.clone(),
-                    normal_deltas: vec![Vec3::ZERO; n],
-                },
-                (true, k) => MorphTarget {
-                    name,
-                    ..shapes[k - 1].clone()
-                },
-            }
-        })
-        .collect();
+    });
     Mesh {
         name: String::new(),
         surface: Surface {
@@ -657,7 +627,6 @@ fn stage_primitive(young: &Surface, shapes: &[MorphTarget], stage: usize) -> Mes
         material: 0,
         tangents: Vec::new(),
         skinning: Vec::new(),
-        more: Vec::new(),
     }
 }
 

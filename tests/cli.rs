@@ -460,7 +460,7 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
         let flower = find(&roots[0], &head).unwrap_or_else(|| panic!("{head} in the tree"));
         assert!(find(flower, &petal).is_some(), "{petal} hangs under {head}");
     }
-    let leaf = find(&roots[0], "leaf.0").expect("leaf.0 in the tree");
+    let leaf = find(&roots[0], "leaf.0.spring").expect("leaf.0.spring in the tree");
     assert!(leaf["mesh"].is_string());
     // Texture names as the text shows them.
     let text =

@@ -251,14 +251,14 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
                 "{name}: three.js has no {node}"
             );
         }
-        // three.js makes one mesh object per primitive (a leaf: one per season stage).
-        let morphed: usize = asset
+        let morphed = asset
             .nodes
             .iter()
-            .filter_map(|n| n.mesh.map(|m| &asset.meshes[m]))
-            .filter(|m| !m.target_names.is_empty())
-            .map(|m| m.primitives.len())
-            .sum();
+            .filter(|n| {
+                n.mesh
+                    .is_some_and(|m| !asset.meshes[m].target_names.is_empty())
+            })
+            .count();
         assert_eq!(
             r["morphMeshes"].as_u64().unwrap() as usize,
             morphed,
@@ -278,18 +278,9 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
                 ours.name,
                 ours.duration()
             );
-            // A weights channel is a track per primitive's mesh object there.
-            let tracks: usize = ours
-                .channels
-                .iter()
-                .map(|c| match (c.path, asset.nodes[c.node].mesh) {
-                    (Path_::Weights, Some(m)) => asset.meshes[m].primitives.len(),
-                    _ => 1,
-                })
-                .sum();
             assert_eq!(
                 theirs["tracks"].as_u64().unwrap() as usize,
-                tracks,
+                ours.channels.len(),
                 "{name} {}",
                 ours.name
             );
@@ -306,6 +297,84 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
     }
 }
 
+/// Blender 3.4 plays every clip of every default file (the first, middle and last frame, on a
+/// fresh import each: `tools/clients/blender_skinned.py`, which takes any file) with exactly
+/// one season stage of each leaf drawn, the one florigen's sampler shows, and its evaluated
+/// vertices' bounds within 2 mm of the sampler's; the hidden stages collapse onto one point.
+#[test]
+fn blender_shows_one_leaf_stage_at_a_time_in_every_clip() {
+    need("blender");
+    let files: Vec<_> = SPECIES.iter().map(|s| glb(s)).collect();
+    let out = Command::new("blender")
+        .args(["-b", "--factory-startup", "--python"])
+        .arg(repo().join("tools/clients/blender_skinned.py"))
+        .arg("--")
+        .args(&files)
+        .output()
+        .expect("run blender");
+    let mut checked = 0;
+    for (name, r) in SPECIES
+        .iter()
+        .zip(client_results(out, "blender", SPECIES.len()))
+    {
+        assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
+        let asset = gltf_reader::load(&glb(name)).unwrap();
+        let leaves = (0..)
+            .take_while(|&i| asset.node(&names::leaf(i)).is_some())
+            .count();
+        assert!(leaves > 0, "{name}: no leaves");
+        for clip in &asset.clips {
+            let played = &r["clips"][&clip.name];
+            let fps = played["fps"].as_f64().unwrap() as f32;
+            let frames = played["frames"].as_array().unwrap();
+            for (frame, bounds) in frames.iter().zip(played["bounds"].as_array().unwrap()) {
+                let t = (frame.as_f64().unwrap() as f32 / fps).min(clip.duration());
+                let pose = Pose::at(&asset, Some(clip), t);
+                let world = pose.world(&asset);
+                for leaf in 0..leaves {
+                    let mut shown = Vec::new();
+                    for (s, stage) in florigen::leaves::STAGES.iter().enumerate() {
+                        let node = florigen::animation::seasons::variant_name(leaf, s);
+                        let i = asset.node(&node).unwrap();
+                        let positions = &pose.vertices(&asset, &world, i)[0].0;
+                        let lo = positions
+                            .iter()
+                            .fold(glam::Vec3::INFINITY, |a, p| a.min(*p));
+                        let hi = positions
+                            .iter()
+                            .fold(glam::Vec3::NEG_INFINITY, |a, p| a.max(*p));
+                        let b = &bounds[node.as_str()];
+                        let (blo, bhi) = (floats(&b[0]), floats(&b[1]));
+                        // Blender (x, y, z) is glTF (x, z, −y).
+                        let tlo = glam::Vec3::new(blo[0], blo[2], -bhi[1]);
+                        let thi = glam::Vec3::new(bhi[0], bhi[2], -blo[1]);
+                        let off = (tlo - lo)
+                            .abs()
+                            .max_element()
+                            .max((thi - hi).abs().max_element());
+                        assert!(
+                            off < 2e-3,
+                            "{name} {} at {t:.3} s, {node}: Blender {tlo}..{thi}, ours {lo}..{hi}",
+                            clip.name
+                        );
+                        if (thi - tlo).max_element() > 1e-6 {
+                            shown.push(stage.name);
+                        }
+                        checked += 1;
+                    }
+                    assert_eq!(
+                        shown.len(),
+                        1,
+                        "{name} {} at {t:.3} s: leaf.{leaf} shows {shown:?} in Blender",
+                        clip.name
+                    );
+                }
+            }
+        }
+    }
+    assert!(checked >= SPECIES.len() * 6 * 3 * 4, "{checked}");
+}
+
 /// At each of three.js's sampled times of a clip, every leaf shows exactly the season stage
 /// florigen's sampler shows — that stage's mesh drawn with the bounds the sampler gives its
 /// vertices (within 1 mm), every other stage's collapsed onto one point.
@@ -316,30 +385,26 @@ fn three_shows_one_leaf_stage(
     stages: &Value,
 ) {
     let samples = stages.as_array().unwrap();
-    let leaves: Vec<usize> = (0..asset.nodes.len())
-        .filter(|&i| {
-            let n = &asset.nodes[i].name;
-            n.strip_prefix("leaf.")
+    let leaves = asset
+        .nodes
+        .iter()
+        .filter(|n| {
+            n.name
+                .strip_prefix("leaf.")
                 .is_some_and(|k| k.parse::<usize>().is_ok())
         })
-        .collect();
+        .count();
+    assert!(leaves > 0, "{name}: no leaves");
     for (k, sample) in samples.iter().enumerate() {
         let t = clip.duration() * k as f32 / (samples.len() - 1) as f32;
         let pose = Pose::at(asset, Some(clip), t);
         let world = pose.world(asset);
-        for &i in &leaves {
-            let leaf = &asset.nodes[i].name;
-            let mesh = &asset.meshes[asset.nodes[i].mesh.unwrap()];
+        for leaf in 0..leaves {
             let mut shown = Vec::new();
-            for (prim, (positions, _)) in
-                mesh.primitives.iter().zip(pose.vertices(asset, &world, i))
-            {
-                let stage = asset.materials[prim.material.unwrap()]
-                    .name
-                    .rsplit('.')
-                    .next()
-                    .unwrap();
-                let theirs = floats(&sample[leaf.as_str()][stage]);
+            for (s, stage) in florigen::leaves::STAGES.iter().enumerate() {
+                let node = florigen::animation::seasons::variant_name(leaf, s);
+                let i = asset.node(&node).unwrap();
+                let positions = &pose.vertices(asset, &world, i)[0].0;
                 let lo = positions
                     .iter()
                     .fold(glam::Vec3::INFINITY, |a, p| a.min(*p));
@@ -347,21 +412,23 @@ fn three_shows_one_leaf_stage(
                     .iter()
                     .fold(glam::Vec3::NEG_INFINITY, |a, p| a.max(*p));
                 let ours = [lo.to_array(), hi.to_array()].concat();
+                let theirs = floats(&sample[node.as_str()]);
+                assert_eq!(theirs.len(), 6, "{name}: three.js has no {node}");
                 for (a, b) in theirs.iter().zip(&ours) {
                     assert!(
                         (a - b).abs() < 1e-3,
-                        "{name} {} t = {t}: {leaf} {stage} bounds {theirs:?} in three.js, {ours:?} ours",
+                        "{name} {} t = {t}: {node} bounds {theirs:?} in three.js, {ours:?} ours",
                         clip.name
                     );
                 }
                 if (hi - lo).max_element() > 1e-6 {
-                    shown.push(stage);
+                    shown.push(stage.name);
                 }
             }
             assert_eq!(
                 shown.len(),
                 1,
-                "{name} {} t = {t}: {leaf} shows {shown:?}",
+                "{name} {} t = {t}: leaf.{leaf} shows {shown:?}",
                 clip.name
             );
         }

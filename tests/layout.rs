@@ -30,8 +30,7 @@ fn skinned(name: &str) -> PathBuf {
 }
 
 /// World positions of every drawn part at time t of a clip, by the part's node name in the
-/// node layout and primitive: a node's own mesh there, its vertex span (`extras.parts`) of a
-/// merged mesh here.
+/// node layout: a node's own mesh there, its vertex span (`extras.parts`) of a merged mesh here.
 fn parts_at(asset: &Asset, clip: &str, t: f32) -> BTreeMap<String, Vec<Vec3>> {
     let pose = Pose::at(asset, asset.clip(clip), t);
     let world = pose.world(asset);
@@ -40,7 +39,7 @@ fn parts_at(asset: &Asset, clip: &str, t: f32) -> BTreeMap<String, Vec<Vec3>> {
         if node.mesh.is_none() {
             continue;
         }
-        let primitives = pose.vertices(asset, &world, i);
+        let positions = pose.vertices(asset, &world, i).remove(0).0;
         let listing = node
             .extras
             .as_deref()
@@ -48,21 +47,14 @@ fn parts_at(asset: &Asset, clip: &str, t: f32) -> BTreeMap<String, Vec<Vec3>> {
             .and_then(|e| e.get("parts").cloned());
         match listing {
             None => {
-                for (k, (positions, _)) in primitives.into_iter().enumerate() {
-                    parts.insert(format!("{} primitive {k}", node.name), positions);
-                }
+                parts.insert(node.name.clone(), positions);
             }
             Some(listing) => {
                 for p in listing.as_array().expect("parts is a list") {
                     let first = p["first_vertex"].as_u64().unwrap() as usize;
                     let count = p["vertices"].as_u64().unwrap() as usize;
-                    let name = p["node"].as_str().unwrap();
-                    let k = p["primitive"].as_u64().unwrap();
-                    let positions = &primitives[0].0;
-                    parts.insert(
-                        format!("{name} primitive {k}"),
-                        positions[first..first + count].to_vec(),
-                    );
+                    let name = p["node"].as_str().unwrap().to_string();
+                    parts.insert(name, positions[first..first + count].to_vec());
                 }
             }
         }

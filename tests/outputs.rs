@@ -39,25 +39,15 @@ fn gltf_importer_finds_the_contract_nodes_meshes_and_textures() {
         let leaves = plant.leaves.placements.len();
         assert!(leaves > 0, "{name}: no leaf resolved");
         assert_eq!(names.iter().filter(leaf).count(), leaves, "{name}: leaves");
-        // Every leaf draws the one leaf mesh, a primitive per season stage in its texture.
-        let leaf_mesh: Vec<_> = doc
-            .nodes()
-            .filter(|n| n.name().is_some_and(|s| leaf(&&s)))
-            .map(|n| n.mesh().expect("a leaf draws a mesh"))
-            .collect();
-        assert_eq!(leaf_mesh.len(), leaves, "{name}");
-        for mesh in &leaf_mesh {
-            assert_eq!(mesh.index(), leaf_mesh[0].index(), "{name}: one leaf mesh");
-            let stages: Vec<_> = mesh
-                .primitives()
-                .map(|p| p.material().name().unwrap_or("").to_string())
-                .collect();
-            let want: Vec<_> = ["spring", "summer", "autumn", "senescent"]
-                .iter()
-                .map(|s| format!("{name}.leaf.{s}"))
-                .collect();
-            assert_eq!(stages, want, "{name}");
+        let mut checked = 0;
+        for i in 0..leaves {
+            for stage in ["spring", "summer", "autumn", "senescent"] {
+                let stage = florigen::names::leaf_stage(i, stage);
+                assert!(names.contains(&stage.as_str()), "{name}: {stage}");
+                checked += 1;
+            }
         }
+        assert_eq!(checked, 4 * leaves);
         for flower in &plant.flowers {
             let head = flower.frame.name.as_str();
             assert!(names.contains(&head), "{name}: node {head} missing");

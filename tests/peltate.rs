@@ -351,19 +351,19 @@ fn a_built_peltate_lotus_validates_and_its_leaves_follow_the_patches() {
         .iter()
         .map(|k| plant::leaf_surface(leaves, k, Resolution::default()))
         .collect();
-    // The spring stage: its base collapsed, its first target the young shape, then the mature
-    // and senescent deltas.
-    let node = asset.node("leaf.0").unwrap();
+    // The spring stage: its base collapsed, its `shown` target (the third) the young shape,
+    // the first two the mature and senescent deltas.
+    let node = asset.node("leaf.0.spring").unwrap();
     let prim = &asset.meshes[asset.nodes[node].mesh.unwrap()].primitives[0];
     assert_eq!(prim.positions.len(), want[0].positions.len());
     let mut checked = 0;
     for (k, key) in want.iter().enumerate() {
         for (v, w) in key.positions.iter().enumerate() {
-            let young = prim.positions[v] + prim.targets[0].0[v];
+            let young = prim.positions[v] + prim.targets[2].0[v];
             let got = if k == 0 {
                 young
             } else {
-                young + prim.targets[k].0[v]
+                young + prim.targets[k - 1].0[v]
             };
             assert!(
                 (got - *w).length() < 1e-6,

@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use florigen::animation::seasons::{self, SeasonTimes};
+use florigen::animation::seasons::{variant_name, SeasonTimes};
 use florigen::geometry::bezier::{self, Resolution};
 use florigen::geometry::{lamina, peltate, plant};
 use florigen::gltf_reader::{self, Pose};
@@ -68,23 +68,23 @@ fn sampled_seasons_match_the_control_point_model_and_show_the_right_stage() {
             let want = plant::leaf_surface(&table.leaves, &grid, res).positions;
             let stage = times.stage_at(t);
             for leaf in 0..table.leaves.items.len() {
-                let node = asset.node(&florigen::names::leaf(leaf)).unwrap();
-                let mesh = &asset.meshes[asset.nodes[node].mesh.unwrap()];
-                assert_eq!(mesh.primitives.len(), STAGES.len(), "{name} leaf.{leaf}");
                 for (s, st) in STAGES.iter().enumerate() {
-                    let shown = pose.weights[node][s * seasons::TARGETS_PER_STAGE];
+                    let node = asset.node(&variant_name(leaf, s)).unwrap();
+                    let shown = pose.weights[node][2];
                     assert_eq!(
                         shown,
                         if s == stage { 1.0 } else { 0.0 },
-                        "{name} t={t:.2}: leaf.{leaf} {}",
+                        "{name} t={t:.2}: leaf.{leaf}.{}",
                         st.name
                     );
-                    let material = mesh.primitives[s].material.unwrap();
+                    let material = asset.meshes[asset.nodes[node].mesh.unwrap()].primitives[0]
+                        .material
+                        .unwrap();
                     assert_eq!(
                         asset.materials[material].name,
                         format!("{name}.leaf.{}", st.name)
                     );
-                    let got = morphed_primitive(&asset, &pose, node, s);
+                    let got = morphed_local(&asset, &pose, node);
                     assert_eq!(got.len(), want.len(), "{name} leaf.{leaf}");
                     for (g, w) in got.iter().zip(&want) {
                         // Shown: the model's shape; hidden: every vertex on the leaf's origin.
@@ -95,7 +95,7 @@ fn sampled_seasons_match_the_control_point_model_and_show_the_right_stage() {
                         };
                         assert!(
                             err <= bound,
-                            "{name} leaf.{leaf} {} at t={t:.2}: {err:e} m",
+                            "{name} leaf.{leaf}.{} at t={t:.2}: {err:e} m",
                             st.name
                         );
                     }
@@ -278,17 +278,20 @@ fn the_fall_clips_hold_every_leaf_mature_and_summer_green() {
             for t in [0.0, 0.5 * clip.duration(), clip.duration()] {
                 let pose = Pose::at(&asset, Some(clip), t);
                 for leaf in 0..table.leaf_count() {
-                    // Summer shown in the mature shape: the morph weights the seasons clip
-                    // has at t1.
-                    let node = asset.node(&florigen::names::leaf(leaf)).unwrap();
-                    let (here, there) = (&pose.weights[node], &mature.weights[node]);
-                    assert_eq!(here.len(), there.len(), "{name}");
-                    assert_eq!(here[summer * seasons::TARGETS_PER_STAGE], 1.0, "{name}");
-                    for (a, b) in here.iter().zip(there) {
-                        assert!(
-                            (a - b).abs() < 1e-6,
-                            "{name} fall_{wind} t = {t}: leaf {leaf} weights {here:?}, mature {there:?}"
-                        );
+                    for stage in 0..STAGES.len() {
+                        let node = asset.node(&variant_name(leaf, stage)).unwrap();
+                        // The shape: the morph weights the seasons clip has at t1 (summer
+                        // shown, the others hidden).
+                        let (here, there) = (&pose.weights[node], &mature.weights[node]);
+                        assert_eq!(here.len(), there.len(), "{name}");
+                        let shown = if stage == summer { 1.0 } else { 0.0 };
+                        assert_eq!(here[2], shown, "{name} fall_{wind}");
+                        for (a, b) in here.iter().zip(there) {
+                            assert!(
+                                (a - b).abs() < 1e-6,
+                                "{name} fall_{wind} t = {t}: leaf {leaf} weights {here:?}, mature {there:?}"
+                            );
+                        }
                     }
                     leaves_checked += 1;
                 }

@@ -3,14 +3,14 @@
 //! erratum's second phase from t1 to t2 — while its colour steps through the season stages.
 //!
 //! Core glTF cannot animate a texture, and colour morphs and KHR_animation_pointer do not play
-//! everywhere, so the leaf mesh has one primitive per stage, each with that stage's texture,
-//! and each leaf node `leaf.<i>` draws it. A primitive's base collapses onto the leaf's origin
-//! and its own targets expand it (`<stage>`) and age it (`<stage>.mature`, `.senescent`), zero
-//! on the other primitives ([`target_names`]): morph weights belong to the mesh, so one
-//! weights channel per leaf and clip shows exactly one stage at a time (its `<stage>` weight 1,
-//! the others 0) in its current shape. Every client plays morph weights; a switch is a ramp of
-//! a few tenths of a millisecond ([`stage_ramp`]: a linear channel cannot jump, and a stepped
-//! one could not unfold the leaf), after which the new stage is shown whole.
+//! everywhere, so each leaf node `leaf.<i>` holds one child per stage, `leaf.<i>.<stage>`, with
+//! that stage's texture and the same morphing geometry, whose base collapses onto the leaf's
+//! origin and whose `shown` target expands it to the young shape. One weights channel per
+//! stage node and clip shows exactly one stage at a time (`shown` 1, with the shape's `mature`
+//! and `senescent` weights) and hides the others (every weight 0). Every client plays morph
+//! weights. A switch is a ramp of a few tenths of a millisecond ([`stage_ramp`]: a linear
+//! channel cannot jump, and a stepped one could not unfold the leaf), after which the new stage
+//! is shown whole. (Until session 6 STEP scale channels switched the stages: twice the channels.)
 
 use super::{Clip, Interpolation, Track, TrackValues};
 use crate::leaves::STAGES;
@@ -80,8 +80,14 @@ impl SeasonTimes {
     }
 }
 
-/// Targets each stage's primitive owns: shown, mature, senescent.
-pub const TARGETS_PER_STAGE: usize = 3;
+/// Node name of leaf i's stage variant.
+pub fn variant_name(leaf: usize, stage: usize) -> String {
+    crate::names::leaf_stage(leaf, STAGES[stage].name)
+}
+
+/// The target that shows a stage (its young shape, from the collapsed base), after `mature`
+/// and `senescent`.
+pub const SHOWN_TARGET: &str = "shown";
 
 /// How long a stage switch takes at least, s: the old stage shrinks onto the leaf's origin
 /// while the new one grows from it. Far shorter than a frame (16.7 ms at 60 fps).
@@ -98,34 +104,15 @@ pub fn stage_ramp(t: f64) -> f64 {
     STAGE_RAMP_S.max(STAGE_RAMP_PER_S * t)
 }
 
-/// The leaf mesh's target names, in order: per stage `<stage>`, `<stage>.mature`,
-/// `<stage>.senescent`.
-pub fn target_names() -> Vec<String> {
-    STAGES
-        .iter()
-        .flat_map(|s| {
-            [
-                s.name.to_string(),
-                format!("{}.mature", s.name),
-                format!("{}.senescent", s.name),
-            ]
-        })
-        .collect()
-}
-
-/// Which stage a target slot belongs to and which of its targets it is (0 shown, 1 mature, 2
-/// senescent).
-pub fn slot_of(slot: usize) -> (usize, usize) {
-    (slot / TARGETS_PER_STAGE, slot % TARGETS_PER_STAGE)
-}
-
-/// A leaf's morph weights showing `stage` with shape weights `shape` (mature, senescent).
-pub fn stage_weights(stage: usize, shape: [f32; 2]) -> Vec<f32> {
-    let mut w = vec![0.0; STAGES.len() * TARGETS_PER_STAGE];
-    let first = stage * TARGETS_PER_STAGE;
-    w[first] = 1.0;
-    w[first + 1..first + TARGETS_PER_STAGE].copy_from_slice(&shape);
-    w
+/// Stage `stage`'s morph weights (mature, senescent, shown) while stage `shown` is shown with
+/// shape weights `shape` (mature, senescent): those and 1 if it is this stage, else all 0 (a
+/// hidden stage's deltas must not move its collapsed vertices either).
+pub fn stage_weights(stage: usize, shown: usize, shape: [f32; 2]) -> Vec<f32> {
+    if stage == shown {
+        vec![shape[0], shape[1], 1.0]
+    } else {
+        vec![0.0; 3]
+    }
 }
 
 /// Stage the fall clips show: summer, as `lifecycle` shows it while the petals fall.
@@ -135,18 +122,22 @@ pub const FALL_STAGE: usize = 1;
 /// their petals collide with the mature leaves, so the clips show those, not the young shape
 /// of the default pose).
 pub fn mature_hold_tracks(leaves: usize, end: f32) -> Vec<Track> {
-    let held = stage_weights(FALL_STAGE, [1.0, 0.0]);
-    (0..leaves)
-        .map(|leaf| Track {
-            target: crate::names::leaf(leaf),
-            times: vec![0.0, end.max(1e-3)],
-            values: TrackValues::Weights {
-                per_key: held.len(),
-                values: [held.clone(), held.clone()].concat(),
-            },
-            interpolation: Interpolation::Linear,
-        })
-        .collect()
+    let mut out = Vec::new();
+    for leaf in 0..leaves {
+        for stage in 0..STAGES.len() {
+            let held = stage_weights(stage, FALL_STAGE, [1.0, 0.0]);
+            out.push(Track {
+                target: variant_name(leaf, stage),
+                times: vec![0.0, end.max(1e-3)],
+                values: TrackValues::Weights {
+                    per_key: held.len(),
+                    values: [held.clone(), held].concat(),
+                },
+                interpolation: Interpolation::Linear,
+            });
+        }
+    }
+    out
 }
 
 /// Key times of the season, s from its start: the shape's corners (t0 only when it is after
@@ -165,11 +156,11 @@ fn key_times(times: &SeasonTimes, offset: f64) -> Vec<f64> {
 }
 
 /// Tracks for `leaves` leaves, every key shifted by `offset` seconds: one weights track per
-/// leaf, linear, keyed at the shape's corners and the stage switches (the weights between keys
-/// are then exactly the two-phase shape weights, and the stage shown is the one started last).
+/// stage node, linear, keyed at the shape's corners and the stage switches (the weights between
+/// keys are then exactly the two-phase shape weights on the stage started last).
 pub fn tracks(leaves: usize, times: &SeasonTimes, offset: f64) -> Vec<Track> {
     let mut key_at: Vec<f32> = Vec::new();
-    let mut values = Vec::new();
+    let mut per_stage = vec![Vec::new(); STAGES.len()];
     for t in key_times(times, offset) {
         // Compared as the f32 that is written, so close keys cannot give two at one time.
         let at = (offset + t) as f32;
@@ -177,23 +168,26 @@ pub fn tracks(leaves: usize, times: &SeasonTimes, offset: f64) -> Vec<Track> {
             continue;
         }
         key_at.push(at);
-        values.extend(stage_weights(
-            times.stage_at(t),
-            times.weights(t).map(|w| w as f32),
-        ));
+        let shape = times.weights(t).map(|w| w as f32);
+        for (stage, values) in per_stage.iter_mut().enumerate() {
+            values.extend(stage_weights(stage, times.stage_at(t), shape));
+        }
     }
-    let per_key = STAGES.len() * TARGETS_PER_STAGE;
-    (0..leaves)
-        .map(|leaf| Track {
-            target: crate::names::leaf(leaf),
-            times: key_at.clone(),
-            values: TrackValues::Weights {
-                per_key,
-                values: values.clone(),
-            },
-            interpolation: Interpolation::Linear,
-        })
-        .collect()
+    let mut out = Vec::new();
+    for leaf in 0..leaves {
+        for (stage, values) in per_stage.iter().enumerate() {
+            out.push(Track {
+                target: variant_name(leaf, stage),
+                times: key_at.clone(),
+                values: TrackValues::Weights {
+                    per_key: 3,
+                    values: values.clone(),
+                },
+                interpolation: Interpolation::Linear,
+            });
+        }
+    }
+    out
 }
 
 /// The `seasons` clip of a table. A leafless plant (a magnolia in flower) still has the clip,
@@ -242,23 +236,24 @@ mod tests {
     fn each_switch_shows_the_new_stage_whole_after_a_ramp_no_client_merges() {
         let times = SeasonTimes::new(0.5, 3.0, 8.0);
         for offset in [0.0, 25.0, 90.0] {
-            let track = &tracks(1, &times, offset)[0];
-            let TrackValues::Weights { per_key, values } = &track.values else {
-                panic!("a weights track");
-            };
+            let all = tracks(1, &times, offset);
+            let key_times = &all[0].times;
             let shown = |k: usize| -> Vec<usize> {
                 (0..STAGES.len())
-                    .filter(|&s| values[k * per_key + s * TARGETS_PER_STAGE] == 1.0)
+                    .filter(|&s| match &all[s].values {
+                        TrackValues::Weights { values, .. } => values[k * 3 + 2] == 1.0,
+                        _ => false,
+                    })
                     .collect()
             };
-            for (k, &t) in track.times.iter().enumerate() {
+            for (k, &t) in key_times.iter().enumerate() {
                 let stage = times.stage_at(f64::from(t) - offset + 1e-9);
                 assert_eq!(shown(k), vec![stage], "t = {t}");
             }
             for &start in &times.stage_starts[1..] {
                 let at = (offset + start) as f32;
-                let k = track.times.iter().position(|&t| t == at).expect("a key");
-                let gap = f64::from(at - track.times[k - 1]);
+                let k = key_times.iter().position(|&t| t == at).expect("a key");
+                let gap = f64::from(at - key_times[k - 1]);
                 // Godot 3 merges key times within 1e-5 of their value.
                 assert!(gap > 1e-5 * f64::from(at) && gap < 0.01, "{gap} at {at}");
                 assert_ne!(shown(k), shown(k - 1));

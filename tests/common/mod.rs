@@ -174,17 +174,7 @@ pub fn morphed_local(
     pose: &florigen::gltf_reader::Pose,
     i: usize,
 ) -> Vec<glam::Vec3> {
-    morphed_primitive(asset, pose, i, 0)
-}
-
-/// As [`morphed_local`], for primitive `p` of node i's mesh.
-pub fn morphed_primitive(
-    asset: &florigen::gltf_reader::Asset,
-    pose: &florigen::gltf_reader::Pose,
-    i: usize,
-    p: usize,
-) -> Vec<glam::Vec3> {
-    let prim = &asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[p];
+    let prim = &asset.meshes[asset.nodes[i].mesh.unwrap()].primitives[0];
     let mut p = prim.positions.clone();
     for (k, (dp, _)) in prim.targets.iter().enumerate() {
         for (v, d) in p.iter_mut().zip(dp) {

@@ -1,5 +1,6 @@
 """Imports skinned-layout .glb files into Blender headless and plays every clip on the whole
-plant, printing one JSON line per file behind FLORIGEN_RESULT: the armature's bones, each mesh
+plant (any layout; tests/layout.rs plays the skinned files, tests/clients.rs the default
+ones), printing one JSON line per file behind FLORIGEN_RESULT: the armature's bones, each mesh
 object's shape keys, and per clip the world bounds of each mesh object's deformed vertices
 (armature and shape keys applied) at the clip's first, middle and last frame (Blender axes,
 Z up), with the frame rate. Each clip is played on a fresh import: every object and shape-key

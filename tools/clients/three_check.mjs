@@ -35,15 +35,14 @@ const nodePoints = (scene) => {
   });
   return out;
 };
-// Each leaf's season-stage meshes (three.js makes one per primitive, under the leaf's group,
-// each with its stage's material): their world bounds with the morphs applied, by stage.
+// Each leaf's season-stage meshes (nodes leaf.<i>.<stage>, drawn in <species>.leaf.<stage>):
+// their world bounds with the morphs applied, by node name.
 const leafStages = (scene) => {
   const out = {};
   scene.traverse((o) => {
     if (!o.isMesh || o.isSkinnedMesh || !o.material || !/\.leaf\.[a-z]+$/.test(o.material.name)) return;
-    const leaf = o.parent.userData.name ?? o.parent.name;
     const box = new THREE.Box3().setFromObject(o, true);
-    (out[leaf] ??= {})[o.material.name.split('.').pop()] = [...box.min.toArray(), ...box.max.toArray()];
+    out[o.userData.name ?? o.name] = [...box.min.toArray(), ...box.max.toArray()];
   });
   return out;
 };
