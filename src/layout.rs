@@ -9,13 +9,15 @@
 //! the tests can compare the two layouts' files vertex for vertex. What it keeps exact:
 //! - **Motion.** Each joint is the very node the clips already animate (same name, same parent,
 //!   same rest transform); each vertex rides wholly on the joint of the part it came from, bound
-//!   by `B_j`, that joint's rest world matrix with any zero scale taken as 1 (a leaf's hidden
-//!   season stages are scaled to 0 at rest, and a bind matrix must be invertible). The merged
+//!   by `B_j`, that joint's rest world matrix with any zero scale taken as 1 (a node may rest
+//!   hidden at scale 0, and a bind matrix must be invertible). The merged
 //!   mesh stores `B_j·p`, the skin `B_j⁻¹`, so a skinned vertex is `W_j(t)·B_j⁻¹·B_j·p =
-//!   W_j(t)·p`, what the node layout draws. A stage scaled to 0 collapses its vertices onto its
+//!   W_j(t)·p`, what the node layout draws. A part scaled to 0 collapses its vertices onto its
 //!   joint's origin, as it does there: the file is drawn with degenerate triangles, not hidden.
 //!   Its joint *rests* at [`HIDDEN_REST_SCALE`] rather than 0 (Godot 3 cannot invert a zero
-//!   rest and would never show the stage), a difference of that fraction of the part's size.
+//!   rest and would never show the part), a difference of that fraction of the part's size.
+//!   (A leaf's season stages no longer rest at scale 0: they collapse by their own morph
+//!   targets, which each part keeps, below.)
 //! - **Bloom.** Morph targets are linear, so each part's targets become targets of the merged
 //!   mesh that are non-zero only on that part's vertices (`<node>.<target>`, e.g.
 //!   `petal.0.1.bloom`); one weights channel per merged mesh and clip carries every part's
@@ -206,10 +208,10 @@ fn bind_local(node: &Node) -> DMat4 {
     )
 }
 
-/// The rest scale of a joint whose node rests at scale 0 (a hidden season stage): small enough
+/// The rest scale of a joint whose node rests at scale 0 (a hidden part): small enough
 /// to hide it (a 20 cm leaf becomes 2 µm), but not 0, because engines that store bone animation
 /// relative to the bone's rest (Godot 3 does) invert the rest transform: with a zero rest scale
-/// they cannot, and the stage would never show. Its clips still scale it to 0 or 1.
+/// they cannot, and the part would never show. Its clips still scale it to 0 or 1.
 pub const HIDDEN_REST_SCALE: f32 = 1e-5;
 
 /// The node as a joint: same name, transform (a zero rest scale as [`HIDDEN_REST_SCALE`]) and
