@@ -4,7 +4,7 @@
 //!
 //! The pipeline, one module a stage, data flowing one way:
 //! [`species`] (table) → [`geometry`] (Bezier petals and leaves, stem) → [`animation`]
-//! (bloom, fall with [`physics`], seasons with [`leaves`]' textures) → [`scene`] (nodes, meshes, clips, with [`texture`]s and [`relief`] normal maps), laid out by [`layout`] (one node per part, or one skinned mesh per material) → [`gltf_writer`] (the only
+//! (bloom, fall with [`physics`], seasons with [`leaves`]' textures) → [`scene`] (nodes, meshes, clips, with [`texture`]s, [`relief`] normal maps and [`resample`]d images), laid out by [`layout`] (one node per part, or one skinned mesh per material) → [`gltf_writer`] (the only
 //! module that knows glTF). [`build`] drives it; the `florigen` binary is a thin CLI over it;
 //! [`view`] plays a plant in a browser and rebuilds its table on save.
 //! Reading back: [`gltf_reader`] loads a written file and samples its clips per the spec;
@@ -25,6 +25,7 @@ pub mod names;
 pub mod physics;
 pub mod preview;
 pub mod relief;
+pub mod resample;
 pub mod scene;
 pub mod species;
 pub mod texture;

@@ -29,7 +29,7 @@ pub fn normal_map(height: &[f32], size: usize, relief: f32) -> RgbImage {
         let d_drow = 0.5 * (at(x, y + 1) - at(x, y - 1));
         // Surface z = h(x, Y) with Y = −row: n ∝ (−∂h/∂x, −∂h/∂Y, 1) = (−∂h/∂x, ∂h/∂row, 1).
         let n = glam::Vec3::new(-relief * d_dx, relief * d_drow, 1.0).normalize();
-        Rgb([n.x, n.y, n.z].map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8))
+        Rgb([n.x, n.y, n.z].map(|c| crate::fastmath::round_f32((c * 0.5 + 0.5) * 255.0) as u8))
     })
 }
 

@@ -71,7 +71,7 @@ pub fn encode(image: &RgbImage, encoding: &Encoding) -> Result<Encoded, image::I
             ((image.width() as f64 * scale).round() as u32).max(1),
             ((image.height() as f64 * scale).round() as u32).max(1),
         );
-        resized = image::imageops::resize(image, w, h, image::imageops::FilterType::Lanczos3);
+        resized = crate::resample::lanczos3_resize(image, w, h);
         &resized
     } else {
         image
@@ -191,7 +191,7 @@ fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
 }
 
 fn shade(c: [f32; 3], k: f32) -> Rgb<u8> {
-    Rgb(c.map(|v| (v * k).round().clamp(0.0, 255.0) as u8))
+    Rgb(c.map(|v| crate::fastmath::round_f32(v * k).clamp(0.0, 255.0) as u8))
 }
 
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
@@ -225,21 +225,26 @@ fn lattice(x: i64, y: i64, seed: u64) -> f32 {
     (h >> 40) as f32 / (1u64 << 24) as f32
 }
 
+use crate::fastmath::floor_f32 as floor;
+
 /// Value noise with period `period` lattice cells in both directions, in [0, 1).
 fn value_noise(x: f32, y: f32, seed: u64, period: i64) -> f32 {
-    let (x0, y0) = (x.floor(), y.floor());
+    let (x0, y0) = (floor(x), floor(y));
     let (fx, fy) = (x - x0, y - y0);
     let (ix, iy) = (x0 as i64, y0 as i64);
-    let at = |dx: i64, dy: i64| {
-        lattice(
-            (ix + dx).rem_euclid(period),
-            (iy + dy).rem_euclid(period),
-            seed,
-        )
-    };
+    let wrap = crate::fastmath::wrap;
+    let (i0, i1) = (wrap(ix, period), wrap(ix + 1, period));
+    let (j0, j1) = (wrap(iy, period), wrap(iy + 1, period));
+    // Each corner hashed once (the lattice is a pure function).
+    let [c00, c10, c01, c11] = [
+        lattice(i0, j0, seed),
+        lattice(i1, j0, seed),
+        lattice(i0, j1, seed),
+        lattice(i1, j1, seed),
+    ];
     let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
-    let top = at(0, 0) + (at(1, 0) - at(0, 0)) * sx;
-    let bottom = at(0, 1) + (at(1, 1) - at(0, 1)) * sx;
+    let top = c00 + (c10 - c00) * sx;
+    let bottom = c01 + (c11 - c01) * sx;
     top + (bottom - top) * sy
 }
 

@@ -114,19 +114,21 @@ pub fn structure(seed: u64) -> LeafStructure {
 
 /// Linear RGB on the pigment path at progress p in [0, 3], between yellowing and reddening.
 pub fn pigment_colour(p: f32, autumn_red: f32) -> [f32; 3] {
-    let sample = |path: &[[f32; 3]; 31]| {
-        let x = (p.clamp(0.0, 3.0) * 10.0).min(29.999);
-        // x ≥ 0 (or NaN, which both send to 0): truncation is the floor, without the library
-        // call `f32::floor` is on the baseline x86-64 target.
-        let k = x as usize;
-        let f = x - k as f32;
-        [0, 1, 2].map(|c| path[k][c] + (path[k + 1][c] - path[k][c]) * f)
-    };
-    let (y, r) = (
-        sample(&pigment_table::YELLOW_PATH),
-        sample(&pigment_table::RED_PATH),
-    );
-    [0, 1, 2].map(|c| y[c] + (r[c] - y[c]) * autumn_red)
+    let x = (p.clamp(0.0, 3.0) * 10.0).min(29.999);
+    // x ≥ 0 (or NaN, which both send to 0): truncation is the floor, without the library
+    // call `f32::floor` is on the baseline x86-64 target.
+    let k = x as usize;
+    let f = x - k as f32;
+    let (yellow, red) = (&pigment_table::YELLOW_PATH, &pigment_table::RED_PATH);
+    // Per channel, written out rather than `[0, 1, 2].map`, which the compiler left as a call
+    // per texel (the same arithmetic).
+    let mut out = [0.0; 3];
+    for (c, o) in out.iter_mut().enumerate() {
+        let y = yellow[k][c] + (yellow[k + 1][c] - yellow[k][c]) * f;
+        let r = red[k][c] + (red[k + 1][c] - red[k][c]) * f;
+        *o = y + (r - y) * autumn_red;
+    }
+    out
 }
 
 /// The texture of one stage. Texels further along (the margin, between veins) age first: the
@@ -142,13 +144,17 @@ pub fn stage_texture(structure: &LeafStructure, stage: Stage, leaves: &Leaves) -
     let turning = smoothstep(1.0, 1.6, stage.progress);
     let lamina = |p: f32| {
         let green = 1.0 - smoothstep(1.0, 2.0, p);
-        let base = pigment_colour(p, red);
-        let c: [f32; 3] = [0, 1, 2].map(|k| base[k] * (1.0 + (tint[k] - 1.0) * green));
+        let mut c = pigment_colour(p, red);
+        for k in 0..3 {
+            c[k] *= 1.0 + (tint[k] - 1.0) * green;
+        }
         (green, c)
     };
     // Before the leaf turns every texel's progress is the stage's own (p + 0·(s − ½) = p
     // exactly), so its lamina colour is one, computed once.
     let uniform = (turning == 0.0).then(|| lamina(stage.progress));
+    let lookup = srgb_lookup();
+    let srgb = |c: f32| linear_to_srgb_in(lookup, c);
     RgbImage::from_fn(n as u32, n as u32, |x, y| {
         let i = y as usize * n + x as usize;
         let (green, mut c) = uniform.unwrap_or_else(|| {
@@ -162,7 +168,7 @@ pub fn stage_texture(structure: &LeafStructure, stage: Stage, leaves: &Leaves) -
             c[k] = (c[k] * (1.0 + fine)) * (1.0 - 0.7 * major) + vein_c * 0.7 * major;
             c[k] *= 1.0 + 0.16 * (structure.mottle[i] - 0.5);
         }
-        Rgb(c.map(linear_to_srgb))
+        Rgb([srgb(c[0]), srgb(c[1]), srgb(c[2])])
     })
 }
 
@@ -182,7 +188,7 @@ pub fn relief_height(structure: &LeafStructure) -> Vec<f32> {
 const FINE_VEIN_RELIEF: f32 = 0.35;
 
 /// The sRGB byte of a linear value in [0, 1] (clamped), by the formula: the reference that
-/// [`linear_to_srgb`] reproduces exactly.
+/// [`linear_to_srgb_in`] reproduces exactly.
 fn linear_to_srgb_formula(c: f32) -> u8 {
     let c = c.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 {
@@ -193,11 +199,11 @@ fn linear_to_srgb_formula(c: f32) -> u8 {
     (s * 255.0).round() as u8
 }
 
-/// Buckets of the lookup in [`linear_to_srgb`]: the formula's steepest slope (12.92·255 per
+/// Buckets of the lookup in [`linear_to_srgb_in`]: the formula's steepest slope (12.92·255 per
 /// unit) crosses at most one byte boundary per 1/4096.
 const SRGB_BUCKETS: usize = 4096;
 
-/// The lookup tables of [`linear_to_srgb`]: the byte at each bucket's low end, and for each
+/// The lookup tables of [`linear_to_srgb_in`]: the byte at each bucket's low end, and for each
 /// byte v the smallest linear value whose byte is at least v.
 struct SrgbLookup {
     base: Vec<u8>,
@@ -235,11 +241,12 @@ fn srgb_lookup() -> &'static SrgbLookup {
 /// The sRGB byte of a linear value (clamped to [0, 1]): the same byte as the formula
 /// (`linear_to_srgb_formula`; tested over every 97th float of [0, 1] and both sides of every
 /// step) from a bucket table and at most a comparison or two, instead of a `powf` per channel.
-fn linear_to_srgb(c: f32) -> u8 {
+/// `lookup` is [`srgb_lookup`]'s, fetched once per texture rather than once per channel.
+#[inline]
+fn linear_to_srgb_in(lookup: &SrgbLookup, c: f32) -> u8 {
     if c.is_nan() || c <= 0.0 {
         return linear_to_srgb_formula(c);
     }
-    let lookup = srgb_lookup();
     let j = ((c.min(1.0) * SRGB_BUCKETS as f32) as usize).min(SRGB_BUCKETS);
     let mut v = lookup.base[j] as usize;
     while v < 255 && c >= lookup.thresholds[v + 1] {
@@ -264,7 +271,11 @@ mod tests {
         let mut bits = 0u32;
         while bits <= 1.0f32.to_bits() {
             let c = f32::from_bits(bits);
-            assert_eq!(linear_to_srgb(c), linear_to_srgb_formula(c), "{c}");
+            assert_eq!(
+                linear_to_srgb_in(srgb_lookup(), c),
+                linear_to_srgb_formula(c),
+                "{c}"
+            );
             checked += 1;
             bits += 97;
         }
@@ -276,13 +287,21 @@ mod tests {
                     *t,
                     f32::from_bits(t.to_bits() + 1),
                 ] {
-                    assert_eq!(linear_to_srgb(c), linear_to_srgb_formula(c), "{c}");
+                    assert_eq!(
+                        linear_to_srgb_in(srgb_lookup(), c),
+                        linear_to_srgb_formula(c),
+                        "{c}"
+                    );
                     checked += 1;
                 }
             }
         }
         for c in [-1.0, -0.0, 1.0, 1.5, f32::INFINITY, f32::NAN] {
-            assert_eq!(linear_to_srgb(c), linear_to_srgb_formula(c), "{c}");
+            assert_eq!(
+                linear_to_srgb_in(srgb_lookup(), c),
+                linear_to_srgb_formula(c),
+                "{c}"
+            );
             checked += 1;
         }
         assert!(checked > 10_000_000, "{checked}");

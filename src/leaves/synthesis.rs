@@ -14,6 +14,7 @@
 //! search per overlap and is an order of magnitude slower; neighbourhood matching (Wei & Levoy
 //! 2000) slower still. Tiling and blending is O(pixels) and keeps statistics by construction.
 
+use crate::fastmath::floor_f32 as floor;
 use rand::{Rng, SeedableRng};
 
 /// Standard normal quantile (Acklam's rational approximation, |error| < 1.2e-9).
@@ -125,9 +126,10 @@ pub fn tile_and_blend(
     let offsets: Vec<(f32, f32)> = (0..cells * cells)
         .map(|_| (rng.gen::<f32>(), rng.gen::<f32>()))
         .collect();
-    let offset = |i: i64, j: i64| {
-        offsets[(j.rem_euclid(cells as i64) as usize) * cells + i.rem_euclid(cells as i64) as usize]
-    };
+    // The same indices as `rem_euclid`, by masks for the bundled sizes (8 cells, a 128²
+    // exemplar) instead of a 64-bit division per fetch.
+    let wrap = |v: i64, n: usize| crate::fastmath::wrap(v, n as i64) as usize;
+    let offset = |i: i64, j: i64| offsets[wrap(j, cells) * cells + wrap(i, cells)];
     // Exemplar widths per output pixel: a lattice cell shows half the exemplar, so the output
     // spans cells/2 exemplar widths, a whole number for even `cells`, and tiles seamlessly.
     assert!(
@@ -142,8 +144,8 @@ pub fn tile_and_blend(
                 (x as f32 + 0.5) * cells as f32 / size_out as f32,
                 (y as f32 + 0.5) * cells as f32 / size_out as f32,
             );
-            let (ix, iy) = (gx.floor() as i64, gy.floor() as i64);
-            let (fx, fy) = (gx - gx.floor(), gy - gy.floor());
+            let (ix, iy) = (floor(gx) as i64, floor(gy) as i64);
+            let (fx, fy) = (gx - floor(gx), gy - floor(gy));
             // Split each cell on its diagonal; barycentric weights of the three corners.
             let corners = if fx + fy < 1.0 {
                 [
@@ -168,10 +170,9 @@ pub fn tile_and_blend(
                 let mut sum = 0.0;
                 for &((i, j), w) in &corners {
                     let (ox, oy) = offset(i, j);
-                    let sx = ((x as f32 * per_pixel + ox) * size_in as f32).floor() as i64;
-                    let sy = ((y as f32 * per_pixel + oy) * size_in as f32).floor() as i64;
-                    let idx = sy.rem_euclid(size_in as i64) as usize * size_in
-                        + sx.rem_euclid(size_in as i64) as usize;
+                    let sx = floor((x as f32 * per_pixel + ox) * size_in as f32) as i64;
+                    let sy = floor((y as f32 * per_pixel + oy) * size_in as f32) as i64;
+                    let idx = wrap(sy, size_in) * size_in + wrap(sx, size_in);
                     sum += w * (g.values[idx] - 0.5);
                 }
                 out[c][y * size_out + x] = g.back(sum / norm + 0.5);

@@ -209,8 +209,9 @@ fn stamp_segment(map: &mut [f32], size: usize, a: [f64; 2], b: [f64; 2], width: 
 /// Smooth value noise periodic over the unit square with `cells` lattice cells, in [0, 1).
 pub fn periodic_noise(x: f32, y: f32, seed: u64, cells: i64) -> f32 {
     let hash = |i: i64, j: i64| {
-        let mut h = (i.rem_euclid(cells) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-            ^ (j.rem_euclid(cells) as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        let wrap = crate::fastmath::wrap;
+        let mut h = (wrap(i, cells) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (wrap(j, cells) as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
             ^ seed.wrapping_mul(0x1656_67B1_9E37_79F9);
         h ^= h >> 29;
         h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -218,11 +219,19 @@ pub fn periodic_noise(x: f32, y: f32, seed: u64, cells: i64) -> f32 {
         (h >> 40) as f32 / (1u64 << 24) as f32
     };
     let (fx, fy) = (x * cells as f32, y * cells as f32);
-    let (ix, iy) = (fx.floor() as i64, fy.floor() as i64);
-    let (tx, ty) = (fx - fx.floor(), fy - fy.floor());
+    let floor = crate::fastmath::floor_f32;
+    let (ix, iy) = (floor(fx) as i64, floor(fy) as i64);
+    let (tx, ty) = (fx - floor(fx), fy - floor(fy));
     let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
-    let top = hash(ix, iy) + (hash(ix + 1, iy) - hash(ix, iy)) * sx;
-    let bottom = hash(ix, iy + 1) + (hash(ix + 1, iy + 1) - hash(ix, iy + 1)) * sx;
+    // Each corner hashed once (a pure function).
+    let [c00, c10, c01, c11] = [
+        hash(ix, iy),
+        hash(ix + 1, iy),
+        hash(ix, iy + 1),
+        hash(ix + 1, iy + 1),
+    ];
+    let top = c00 + (c10 - c00) * sx;
+    let bottom = c01 + (c11 - c01) * sx;
     top + (bottom - top) * sy
 }
 

@@ -278,13 +278,27 @@ impl RigidShell {
 
     /// The least projection d·v over the contact vertices (body frame), m: with d the world's
     /// up in the body frame, how far the lowest vertex lies below the centre of mass.
+    ///
+    /// Four running minima by compare-and-select, which the compiler turns into packed `minpd`
+    /// (`f64::min`'s NaN rule kept it to a scalar fold of five instructions a vertex): the same
+    /// least value, since the projections are finite and a minimum does not depend on order.
     pub fn lowest_along(&self, d: DVec3) -> f64 {
         let [xs, ys, zs] = &self.columns;
-        xs.iter()
-            .zip(ys)
-            .zip(zs)
-            .map(|((x, y), z)| d.x * x + d.y * y + d.z * z)
-            .fold(f64::INFINITY, f64::min)
+        let project = |x: f64, y: f64, z: f64| d.x * x + d.y * y + d.z * z;
+        let mut lowest = [f64::INFINITY; 4];
+        let (cx, cy, cz) = (xs.chunks_exact(4), ys.chunks_exact(4), zs.chunks_exact(4));
+        let rest = (cx.remainder(), cy.remainder(), cz.remainder());
+        for ((x, y), z) in cx.zip(cy).zip(cz) {
+            for j in 0..4 {
+                let p = project(x[j], y[j], z[j]);
+                lowest[j] = if p < lowest[j] { p } else { lowest[j] };
+            }
+        }
+        for ((x, y), z) in rest.0.iter().zip(rest.1).zip(rest.2) {
+            let p = project(*x, *y, *z);
+            lowest[0] = if p < lowest[0] { p } else { lowest[0] };
+        }
+        lowest.into_iter().fold(f64::INFINITY, f64::min)
     }
 
     /// The contact vertices in runs, each with a bounding sphere (body frame).
@@ -561,6 +575,33 @@ pub(crate) mod tests {
             *p += Vec3::new(0.3, 0.1, -0.2);
         }
         s
+    }
+
+    #[test]
+    fn lowest_along_is_the_least_projection_over_every_vertex() {
+        // A curved sheet (7 × 5 quads: 48 vertices, a remainder past the fours) turned every
+        // way: the same least value as the plain fold, to the bit.
+        let mut surface = plate(0.04, 0.03, 7);
+        surface.positions.truncate(47);
+        for p in &mut surface.positions {
+            p.y += 20.0 * p.x * p.z;
+        }
+        let shell = RigidShell {
+            vertices: surface.positions.iter().map(|p| p.as_dvec3()).collect(),
+            ..RigidShell::new(&plate(0.04, 0.03, 7), 0.1)
+        };
+        let (columns, _) = vertex_index(&shell.vertices);
+        let shell = RigidShell { columns, ..shell };
+        for k in 0..500 {
+            let (a, b) = (k as f64 * 0.618_034 * std::f64::consts::TAU, k as f64 * 0.1);
+            let d = DVec3::new(a.cos() * b.sin(), b.cos(), a.sin() * b.sin());
+            let plain = shell
+                .vertices
+                .iter()
+                .map(|v| d.x * v.x + d.y * v.y + d.z * v.z)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(shell.lowest_along(d).to_bits(), plain.to_bits(), "{d}");
+        }
     }
 
     #[test]
