@@ -51,12 +51,14 @@ pub const WATER_LEEWAY: f64 = 0.03;
 #[derive(Clone, Debug)]
 pub struct HeightField {
     half_cells: i64,
-    /// Cell heights by block: `block_cells[b]` indexes the block's `BLOCK`² heights (row-major
-    /// within it) in `cells`, or is `EMPTY` for a block nothing has landed on (all zero). A
-    /// fall fills a few blocks of the 4 m field; clearing all of it (5 MB) cost more than the
-    /// lookups.
+    /// Cell heights by block: `block_cells[b]` indexes the block's heights in `cells`, or is
+    /// `EMPTY` for a block whose cells and padding are all zero. A block holds its `BLOCK`²
+    /// cells and, as a last row and column, copies of the first row and column of the blocks
+    /// after it (`PADDED`² row-major), so that the four cells of any bilinear lookup inside the
+    /// field lie in one block. A fall fills a few blocks of the 4 m field; clearing all of it
+    /// (5 MB) cost more than the lookups.
     block_cells: Vec<u32>,
-    cells: Vec<[f64; (Self::BLOCK * Self::BLOCK) as usize]>,
+    cells: Vec<[f64; (Self::PADDED * Self::PADDED) as usize]>,
     /// Highest height per block of `BLOCK` × `BLOCK` cells.
     block_max: Vec<f64>,
     /// Highest cell, m.
@@ -74,6 +76,8 @@ impl HeightField {
     pub const CELL_M: f64 = 0.005;
     /// Cells per block side of the broad phase (8 cm blocks; a power of two).
     const BLOCK: i64 = 16;
+    /// Stored cells per block side: its own and a copy of the next block's first.
+    const PADDED: i64 = Self::BLOCK + 1;
     /// A block with no cells stored.
     const EMPTY: u32 = u32::MAX;
 
@@ -109,13 +113,21 @@ impl HeightField {
         }
     }
 
-    /// The block of cell (i, k) and the cell's index within it.
+    /// The block of cell (i, k) (both in the field) and the cell's index within it.
     fn block_and_cell(&self, i: i64, k: i64) -> (usize, usize) {
         let blocks = self.side() / Self::BLOCK;
         (
             ((i / Self::BLOCK) * blocks + k / Self::BLOCK) as usize,
-            ((i % Self::BLOCK) * Self::BLOCK + k % Self::BLOCK) as usize,
+            ((i % Self::BLOCK) * Self::PADDED + k % Self::BLOCK) as usize,
         )
+    }
+
+    /// Where cell index i (in the field) is stored along one axis: (block, index within it)
+    /// in its own block and, for a block's first cell, as the padding of the block before.
+    fn copies(i: i64) -> impl Iterator<Item = (i64, i64)> {
+        let (block, at) = (i / Self::BLOCK, i % Self::BLOCK);
+        std::iter::once((block, at))
+            .chain((at == 0 && block > 0).then_some((block - 1, Self::BLOCK)))
     }
 
     /// Ground height at (x, z), m (≥ 0): bilinear between cell centres, so a petal slides
@@ -125,33 +137,32 @@ impl HeightField {
         let (x0, z0) = (floor(fx), floor(fz));
         let (sx, sz) = (fx - x0 as f64, fz - z0 as f64);
         let (i, k) = (x0 + self.half_cells, z0 + self.half_cells);
-        // The four cells, from one block when they share it (15 of 16 rows and columns).
-        let (last, edge) = (self.side() - 1, Self::BLOCK - 1);
-        let [c00, c10, c01, c11] =
-            if i >= 0 && k >= 0 && i < last && k < last && i & edge != edge && k & edge != edge {
-                // Both indices are non-negative here: the block and cell by shifts and masks
-                // (BLOCK is a power of two), the same numbers as `block_and_cell`.
-                let (i, k) = (i as usize, k as usize);
-                let (shift, mask) = (Self::BLOCK.trailing_zeros(), edge as usize);
-                let blocks = (self.side() / Self::BLOCK) as usize;
-                let b = (i >> shift) * blocks + (k >> shift);
-                let c = ((i & mask) << shift) + (k & mask);
-                match self.block_cells[b] {
-                    Self::EMPTY => return 0.0,
-                    slot => {
-                        let cells = &self.cells[slot as usize];
-                        let row = Self::BLOCK as usize;
-                        [cells[c], cells[c + row], cells[c + 1], cells[c + row + 1]]
-                    }
+        // The four cells, from the padded block of the first (anywhere in the field; past the
+        // last cell the padding holds zeros, as the ground outside the field is flat).
+        let [c00, c10, c01, c11] = if i >= 0 && k >= 0 && i < self.side() && k < self.side() {
+            // Both indices are non-negative here: the block and cell by shifts and masks
+            // (BLOCK is a power of two), the same numbers as `block_and_cell`.
+            let (i, k) = (i as usize, k as usize);
+            let (shift, mask) = (Self::BLOCK.trailing_zeros(), Self::BLOCK as usize - 1);
+            let blocks = (self.side() / Self::BLOCK) as usize;
+            let b = (i >> shift) * blocks + (k >> shift);
+            let row = Self::PADDED as usize;
+            let c = (i & mask) * row + (k & mask);
+            match self.block_cells[b] {
+                Self::EMPTY => return 0.0,
+                slot => {
+                    let cells = &self.cells[slot as usize];
+                    [cells[c], cells[c + row], cells[c + 1], cells[c + row + 1]]
                 }
-            } else {
-                [
-                    self.cell(i, k),
-                    self.cell(i + 1, k),
-                    self.cell(i, k + 1),
-                    self.cell(i + 1, k + 1),
-                ]
-            };
+            }
+        } else {
+            [
+                self.cell(i, k),
+                self.cell(i + 1, k),
+                self.cell(i, k + 1),
+                self.cell(i + 1, k + 1),
+            ]
+        };
         let near = c00 + (c10 - c00) * sx;
         let far = c01 + (c11 - c01) * sx;
         near + (far - near) * sz
@@ -190,13 +201,20 @@ impl HeightField {
             let i = (p.x / Self::CELL_M).floor() as i64 + self.half_cells;
             let k = (p.z / Self::CELL_M).floor() as i64 + self.half_cells;
             if i >= 0 && k >= 0 && i < n && k < n {
-                let (b, c) = self.block_and_cell(i, k);
-                if self.block_cells[b] == Self::EMPTY {
-                    self.block_cells[b] = self.cells.len() as u32;
-                    self.cells.push([0.0; (Self::BLOCK * Self::BLOCK) as usize]);
+                // The cell and each copy of it in the padding of the blocks before.
+                for (bi, a) in Self::copies(i) {
+                    for (bk, c) in Self::copies(k) {
+                        let b = (bi * blocks + bk) as usize;
+                        if self.block_cells[b] == Self::EMPTY {
+                            self.block_cells[b] = self.cells.len() as u32;
+                            self.cells
+                                .push([0.0; (Self::PADDED * Self::PADDED) as usize]);
+                        }
+                        let cell = &mut self.cells[self.block_cells[b] as usize]
+                            [(a * Self::PADDED + c) as usize];
+                        *cell = cell.max(p.y);
+                    }
                 }
-                let cell = &mut self.cells[self.block_cells[b] as usize][c];
-                *cell = cell.max(p.y);
                 let block =
                     &mut self.block_max[((i / Self::BLOCK) * blocks + k / Self::BLOCK) as usize];
                 // The bilinear field carries a cell's height up to a cell beyond it: callers
@@ -403,22 +421,28 @@ fn push_out_of_ground(
         DVec3::new(rotation.x_axis.y, rotation.y_axis.y, rotation.z_axis.y),
         below + margin,
     );
-    for (k, v) in shell.vertices.iter().enumerate() {
-        let y = state.position.y + shell.column_projection(k, row);
-        if y >= reach_up {
-            continue;
-        }
-        let p = state.position + rotation * *v;
-        let floor = if bare { 0.0 } else { ground.height(p.x, p.z) };
-        let depth = floor + margin - p.y;
-        if depth > 0.0 {
-            deepest = deepest.max(depth);
-            contacts.push(Contact {
-                point: p,
-                normal: DVec3::Y,
-                friction,
-                surface: obstacles.ground_drift,
-            });
+    // The heights a run at a time into a buffer on the stack (a vectorised pass), then the
+    // test per vertex.
+    let mut heights = [0.0f64; PROJECTION_RUN];
+    for first in (0..shell.vertices.len()).step_by(PROJECTION_RUN) {
+        let run = &mut heights[..(shell.vertices.len() - first).min(PROJECTION_RUN)];
+        shell.column_projections(row, first, run);
+        for (v, &h) in shell.vertices[first..].iter().zip(run.iter()) {
+            if state.position.y + h >= reach_up {
+                continue;
+            }
+            let p = state.position + rotation * *v;
+            let floor = if bare { 0.0 } else { ground.height(p.x, p.z) };
+            let depth = floor + margin - p.y;
+            if depth > 0.0 {
+                deepest = deepest.max(depth);
+                contacts.push(Contact {
+                    point: p,
+                    normal: DVec3::Y,
+                    friction,
+                    surface: obstacles.ground_drift,
+                });
+            }
         }
     }
     state.position.y += deepest;
@@ -429,6 +453,10 @@ fn push_out_of_ground(
     reduce_manifold(contacts, first);
     touched
 }
+
+/// Contact vertices whose heights the ground's narrow phase projects in one pass (a 1 KiB
+/// buffer on the stack; a default petal proxy has 153).
+const PROJECTION_RUN: usize = 128;
 
 /// Most contacts kept per ground manifold.
 const MANIFOLD_POINTS: usize = 4;
@@ -526,6 +554,55 @@ mod tests {
     use super::*;
     use crate::physics::shell::tests::plate;
     use crate::physics::AeroModel;
+
+    #[test]
+    fn the_padded_blocks_give_the_bilinear_field_of_the_cells_everywhere() {
+        // A small field (two blocks a side: 0.16 m) with points on block edges, corners and
+        // the field's edges, against bilinear interpolation of a plain grid of the cells.
+        let mut field = HeightField::new(0.08);
+        let n = field.side();
+        let mut grid = vec![0.0f64; (n * n) as usize];
+        let cell = HeightField::CELL_M;
+        let mut points = Vec::new();
+        for k in 0..400u32 {
+            let (a, b) = ((k * 37 % 101) as f64 / 101.0, (k * 61 % 97) as f64 / 97.0);
+            points.push(DVec3::new((a - 0.5) * 0.17, 0.001 * (k % 13) as f64, (b - 0.5) * 0.17));
+        }
+        for &(i, k) in &[(15, 15), (16, 16), (16, 15), (15, 16), (0, 0), (31, 31), (0, 16)] {
+            let at = |c: i64| (c - n / 2) as f64 * cell + 0.5 * cell;
+            points.push(DVec3::new(at(i), 0.02, at(k)));
+        }
+        field.add_points(points.iter().copied());
+        for p in &points {
+            let i = (p.x / cell).floor() as i64 + n / 2;
+            let k = (p.z / cell).floor() as i64 + n / 2;
+            if (0..n).contains(&i) && (0..n).contains(&k) {
+                let c = &mut grid[(i * n + k) as usize];
+                *c = c.max(p.y);
+            }
+        }
+        let at = |i: i64, k: i64| {
+            if (0..n).contains(&i) && (0..n).contains(&k) {
+                grid[(i * n + k) as usize]
+            } else {
+                0.0
+            }
+        };
+        for j in 0..4000 {
+            let (x, z) = (
+                ((j * 7919) % 1000) as f64 / 1000.0 * 0.2 - 0.1,
+                ((j * 104_729) % 997) as f64 / 997.0 * 0.2 - 0.1,
+            );
+            let (fx, fz) = (x / cell - 0.5, z / cell - 0.5);
+            let (x0, z0) = (fx.floor(), fz.floor());
+            let (sx, sz) = (fx - x0, fz - z0);
+            let (i, k) = (x0 as i64 + n / 2, z0 as i64 + n / 2);
+            let near = at(i, k) + (at(i + 1, k) - at(i, k)) * sx;
+            let far = at(i, k + 1) + (at(i + 1, k + 1) - at(i, k + 1)) * sx;
+            let expected = near + (far - near) * sz;
+            assert_eq!(field.height(x, z), expected, "({x}, {z})");
+        }
+    }
 
     #[test]
     fn touching_the_stem_near_the_ground_is_not_touching_the_ground() {

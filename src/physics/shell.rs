@@ -306,12 +306,20 @@ impl RigidShell {
         &self.clusters
     }
 
-    /// d·v for contact vertex k (body frame), summed x, y, z in that order (as a row of
-    /// `DMat3 * DVec3` sums it).
+    /// d·v for the contact vertices from `first` on, one per slot of `out` (body frame),
+    /// each summed x, y, z in that order (as a row of `DMat3 * DVec3` sums it): a loop over
+    /// the coordinate columns that the compiler vectorises.
     #[inline]
-    pub fn column_projection(&self, k: usize, d: DVec3) -> f64 {
+    pub fn column_projections(&self, d: DVec3, first: usize, out: &mut [f64]) {
         let [xs, ys, zs] = &self.columns;
-        d.x * xs[k] + d.y * ys[k] + d.z * zs[k]
+        let range = first..first + out.len();
+        let columns = xs[range.clone()]
+            .iter()
+            .zip(&ys[range.clone()])
+            .zip(&zs[range]);
+        for (o, ((x, y), z)) in out.iter_mut().zip(columns) {
+            *o = d.x * x + d.y * y + d.z * z;
+        }
     }
 
     /// Area, first and second area moments of the facets as point areas at their centroids
