@@ -7,7 +7,8 @@
 //! - fall simulation: simulated petal-seconds per CPU second (baseline: real time), its cost at
 //!   two drawing resolutions, and the aerodynamic proxy against the full per-facet model;
 //! - leaf texture: Heitz–Neyret synthesis of a 512² lamina against plainly tiling the exemplar,
-//!   and colouring one 512² stage;
+//!   colouring one 512² stage, and its Lanczos-3 downsampling to 256² against the `image`
+//!   crate's resize (the same bytes);
 //! - the whole build of every bundled species: wall time per pipeline stage (summed over the
 //!   species, one thread), and the whole build on 1 thread (the baseline) and on N;
 //! - bytes per part (JSON, images, geometry, animation) of the default and the `--compress`
@@ -231,6 +232,27 @@ fn micro_benchmarks() {
         leaves::stage_texture(&structure, leaves::STAGES[2], &table.leaves);
     });
     println!("512² lamina: tiling and blending {:.1} ms vs plain tiling {:.2} ms ({:.0}x); colouring one stage {:.1} ms", synth * 1e3, tiled * 1e3, synth / tiled, stage * 1e3);
+
+    // The writer's downsampling of a leaf stage (512² → 256²): ours against the library's
+    // resize it replaced, which gives the same bytes.
+    let image = leaves::stage_texture(&structure, leaves::STAGES[2], &table.leaves);
+    let half = leaves::TEXTURE_SIZE as u32 / 2;
+    let (mut ours, mut theirs) = (None, None);
+    let (ours_cpu, theirs_cpu) = (
+        median_with_cpu(|| ours = Some(florigen::resample::lanczos3_resize(&image, half, half))).1,
+        median_with_cpu(|| {
+            let filter = image::imageops::FilterType::Lanczos3;
+            theirs = Some(image::imageops::resize(&image, half, half, filter))
+        })
+        .1,
+    );
+    println!(
+        "Lanczos-3 512² → 256²: ours {:.2} ms CPU vs image's resize {:.2} ms ({:.1}x), same bytes: {}",
+        ours_cpu * 1e3,
+        theirs_cpu * 1e3,
+        theirs_cpu / ours_cpu,
+        ours == theirs
+    );
 }
 
 fn tables() -> Vec<florigen::species::source::TableSource> {
