@@ -10,7 +10,8 @@
 //! kernel weights (f32 sinc, normalised by their sum in the same order), a vertical pass into
 //! f32 then a horizontal pass, each sum accumulated tap by tap from 0 in the same order, then
 //! clamped to [0, 255] and rounded half away from zero. What differs is only the loop order
-//! (a whole row at a time, which the compiler vectorises) and the exact inline rounding.
+//! (a whole row at a time, which the compiler vectorises; the horizontal pass on the transposed
+//! intermediate, so it runs along rows too) and the exact inline rounding.
 
 use image::RgbImage;
 
@@ -105,19 +106,32 @@ pub fn lanczos3_resize(image: &RgbImage, width: u32, height: u32) -> RgbImage {
             }
         }
     }
-    // Horizontal pass, rounded to bytes.
-    let across = taps(w, width);
-    let mut out = Vec::with_capacity(3 * width as usize * height as usize);
-    for line in tall.chunks_exact(row) {
-        for t in &across {
-            let mut acc = [0.0f32; 3];
-            for (k, weight) in t.weights.iter().enumerate() {
-                let p = &line[3 * (t.first + k)..][..3];
-                for c in 0..3 {
-                    acc[c] += p[c] * weight;
-                }
+    // Horizontal pass on the transposed intermediate, so that it too runs along whole rows
+    // (each output value still sums its taps in order from 0), then transposed back and
+    // rounded to bytes.
+    let (rows, cols) = (height as usize, w as usize);
+    let mut turned = vec![0.0f32; tall.len()];
+    for y in 0..rows {
+        for x in 0..cols {
+            turned[3 * (x * rows + y)..][..3].copy_from_slice(&tall[3 * (y * cols + x)..][..3]);
+        }
+    }
+    let column = 3 * rows;
+    let mut wide = vec![0.0f32; column * width as usize];
+    for (out, t) in wide.chunks_exact_mut(column).zip(taps(w, width)) {
+        for (k, weight) in t.weights.iter().enumerate() {
+            let line = &turned[(t.first + k) * column..][..column];
+            for (acc, &v) in out.iter_mut().zip(line) {
+                *acc += v * weight;
             }
-            out.extend(acc.map(to_byte));
+        }
+    }
+    let mut out = vec![0u8; 3 * width as usize * rows];
+    for y in 0..rows {
+        for x in 0..width as usize {
+            for c in 0..3 {
+                out[3 * (y * width as usize + x) + c] = to_byte(wide[3 * (x * rows + y) + c]);
+            }
         }
     }
     RgbImage::from_raw(width, height, out).expect("width × height pixels")

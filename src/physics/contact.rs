@@ -566,9 +566,21 @@ mod tests {
         let mut points = Vec::new();
         for k in 0..400u32 {
             let (a, b) = ((k * 37 % 101) as f64 / 101.0, (k * 61 % 97) as f64 / 97.0);
-            points.push(DVec3::new((a - 0.5) * 0.17, 0.001 * (k % 13) as f64, (b - 0.5) * 0.17));
+            points.push(DVec3::new(
+                (a - 0.5) * 0.17,
+                0.001 * (k % 13) as f64,
+                (b - 0.5) * 0.17,
+            ));
         }
-        for &(i, k) in &[(15, 15), (16, 16), (16, 15), (15, 16), (0, 0), (31, 31), (0, 16)] {
+        for &(i, k) in &[
+            (15, 15),
+            (16, 16),
+            (16, 15),
+            (15, 16),
+            (0, 0),
+            (31, 31),
+            (0, 16),
+        ] {
             let at = |c: i64| (c - n / 2) as f64 * cell + 0.5 * cell;
             points.push(DVec3::new(at(i), 0.02, at(k)));
         }
