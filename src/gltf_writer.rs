@@ -1101,6 +1101,13 @@ fn quantise_i16(x: f32) -> i16 {
     (x.clamp(-1.0, 1.0) * 32767.0).round() as i16
 }
 
+/// A rotation as a client reads it back from the file: the normalized i16 components it is
+/// written as ([`unit_i16_quaternion`]), normalised (what a client's slerp works on).
+pub fn as_written(r: glam::DQuat) -> glam::DQuat {
+    let [x, y, z, w] = unit_i16_quaternion(r.as_quat().normalize().to_array()).map(f64::from);
+    glam::DQuat::from_xyzw(x, y, z, w).normalize()
+}
+
 /// Rounds a value in [0, 1] to a normalized u16 (glTF: f = c / 65535).
 fn quantise_u16(x: f32) -> u16 {
     (x.clamp(0.0, 1.0) * 65535.0).round() as u16

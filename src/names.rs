@@ -7,6 +7,12 @@ pub const STEM: &str = "stem";
 /// The flower head at the stem's top.
 pub const FLOWER: &str = "flower";
 
+/// Joint `j` of the main stem's chain (at the base of frustum j, 0 = on the ground): the
+/// skinned stem bends on them and the parts growing from frustum j ride on it.
+pub fn stem_joint(j: usize) -> String {
+    format!("stem.joint.{j}")
+}
+
 /// Clip names.
 pub const BLOOM_CLIP: &str = "bloom";
 pub const SEASONS_CLIP: &str = "seasons";

@@ -220,6 +220,8 @@ pub fn compose(
     );
     let stem_material = scene.add_material("stem", Some(stem_texture), [1.0; 4], 0.7);
     let stem_mesh = scene.add_mesh("stem", plant.stem.clone(), Vec::new(), stem_material);
+    let centres = &plant.stem_axis.centres;
+    scene.meshes[stem_mesh].skinning = stem_skinning(&plant.stem, centres);
     let mut stem = node(&Placement {
         name: crate::names::STEM.into(),
         translation: glam::DVec3::ZERO,
@@ -236,18 +238,128 @@ pub fn compose(
         .map(|flower| scene.flower_node(flower, plant, &parts))
         .collect();
     let axis_nodes = scene.add_axes(table, plant, stem_material, seed);
-    let stem_index = scene.push_node(stem);
     let flower_indices: Vec<usize> = flowers.into_iter().map(|f| scene.push_node(f)).collect();
+    let anchors = crate::animation::sway::anchors(table, plant);
+    let flower_links = anchors.flowers.into_iter().map(Some).collect();
+    let parts: Vec<(usize, Option<usize>)> = [
+        (axis_nodes, anchors.axes),
+        (leaf_nodes, anchors.leaves),
+        (flower_indices, flower_links),
+    ]
+    .into_iter()
+    .flat_map(|(nodes, links)| nodes.into_iter().zip(links))
+    .collect();
+    let riders: Vec<(usize, usize)> = parts
+        .iter()
+        .filter_map(|&(n, link)| link.map(|l| (n, l)))
+        .collect();
+    // What grows from the crown stands on the ground, beside the stem.
+    let grounded: Vec<usize> = parts
+        .iter()
+        .filter(|(_, link)| link.is_none())
+        .map(|&(n, _)| n)
+        .collect();
+    let joints = scene.add_stem_joints(centres, &riders);
+    stem.skin = Some(scene.skins.len());
+    scene.skins.push(Skin {
+        name: scene.resource_name("stem"),
+        joints: joints.clone(),
+        inverse_bind: centres[..joints.len()]
+            .iter()
+            .map(|c| glam::Mat4::from_translation(-c.as_vec3()))
+            .collect(),
+    });
+    let stem_index = scene.push_node(stem);
     let mut root = node(&Placement {
         name: name.to_string(),
         translation: glam::DVec3::ZERO,
         rotation: glam::DQuat::IDENTITY,
         scale: 1.0,
     });
-    root.children = [vec![stem_index], axis_nodes, leaf_nodes, flower_indices].concat();
+    root.children = [vec![joints[0]], grounded].concat();
     let root_index = scene.push_node(root);
-    scene.roots = vec![root_index];
+    // A skinned mesh ignores its node's transform: its node is a root of its own, beside the
+    // plant's (as the validator wants), and its joints are in the plant's tree.
+    scene.roots = vec![root_index, stem_index];
     scene
+}
+
+/// Each stem vertex rides on the joint of its frustum; a ring where two frustums meet (within
+/// its radius of the joint along the axis) half on each, so the joint bends smoothly; caps and
+/// the apex on their frustum's joint. Unused slots are joint 0 with weight 0.
+fn stem_skinning(stem: &Surface, centres: &[glam::DVec3]) -> Vec<VertexSkin> {
+    let links = centres.len() - 1;
+    stem.positions
+        .iter()
+        .map(|p| {
+            let p = p.as_dvec3();
+            let k = crate::animation::sway::link_of(centres, p);
+            let ring = |j: usize| {
+                let d = (centres[j + 1] - centres[j]).normalize();
+                let radius = (p - centres[j]).reject_from(d).length();
+                ((p - centres[j]).dot(d)).abs() <= 0.5 * radius.max(1e-6)
+            };
+            let joint = |j: usize| VertexSkin {
+                joints: [j as u16, 0, 0, 0],
+                weights: [1.0, 0.0, 0.0, 0.0],
+            };
+            let junction = if k > 0 && ring(k) {
+                Some(k)
+            } else if k + 1 < links && ring(k + 1) {
+                Some(k + 1)
+            } else {
+                None
+            };
+            match junction {
+                Some(j) => VertexSkin {
+                    joints: [j as u16 - 1, j as u16, 0, 0],
+                    weights: [0.5, 0.5, 0.0, 0.0],
+                },
+                None => joint(k),
+            }
+        })
+        .collect()
+}
+
+impl Scene {
+    /// The stem's joints `stem.joint.<j>`, a chain from the ground (joint j at the base of
+    /// frustum j, a child of joint j − 1, unturned at rest), each holding the parts that ride on
+    /// its frustum (`riders`: node, link), moved into its frame. Returns the joints, base first.
+    fn add_stem_joints(
+        &mut self,
+        centres: &[glam::DVec3],
+        riders: &[(usize, usize)],
+    ) -> Vec<usize> {
+        let links = centres.len() - 1;
+        let mut joints = vec![0; links];
+        let mut above: Option<usize> = None;
+        for j in (0..links).rev() {
+            let mut children: Vec<usize> = riders
+                .iter()
+                .filter(|(_, link)| *link == j)
+                .map(|&(n, _)| n)
+                .collect();
+            for &n in &children {
+                self.nodes[n].translation -= centres[j].as_vec3();
+            }
+            children.extend(above);
+            let parent = if j > 0 {
+                centres[j - 1]
+            } else {
+                glam::DVec3::ZERO
+            };
+            let mut joint = node(&Placement {
+                name: crate::names::stem_joint(j),
+                translation: centres[j] - parent,
+                rotation: glam::DQuat::IDENTITY,
+                scale: 1.0,
+            });
+            joint.children = children;
+            joints[j] = self.push_node(joint);
+            above = Some(joints[j]);
+        }
+        joints
+    }
 }
 
 /// The meshes every flower of a plant shares: receptacle, one per whorl, one per organ part.

@@ -4,14 +4,16 @@
 //! [`Tolerance`] (1 mm at every vertex, and 1°, by default).
 //!
 //! Each petal is its full-bloom shape frozen at release (a rigid shell with fixed-resolution
-//! aerodynamic and contact proxies, `physics::shell`), released from its pose on the flower at
-//! rest (so its motion is continuous with the still flower). Petals are simulated one after
+//! aerodynamic and contact proxies, `physics::shell`), released from its pose on the swaying
+//! flower with the flower's velocity and spin there (`sway`: the plant sways in the same wind,
+//! simulated first); its keys are baked in the moving flower's frame, as a client draws them. Petals are simulated one after
 //! another in release order; those that landed raise the ground for the next (see
 //! `physics::contact`). One seeded turbulent wind field is shared by all petals of one clip. A petal
 //! not at rest on the ground within [`FallSettings::flight_cap_s`] is an error, never a petal
 //! frozen in the air.
 
-use super::keyframes::{reduce_with_clearance, same_hemisphere, Tolerance};
+use super::keyframes::{reduce_with_clearance_at, same_hemisphere, Tolerance};
+use super::sway::{self, PlantSwayError, Sway};
 use super::{Clip, Interpolation, Track, TrackValues};
 use crate::geometry::plant::{FlowerGeometry, Placement, PlantGeometry};
 use crate::physics::contact::{Capsule, HeightField, Obstacles, Touching};
@@ -19,7 +21,7 @@ use crate::physics::shell::{Part, ProxyResolutions};
 use crate::physics::step::{step, StepParams};
 use crate::physics::{aero, AeroModel, Beaufort, BodyState, Inertia, RigidShell, Wind, GRAVITY};
 use crate::species::{AeroChoice, Shedding, SpeciesTable};
-use glam::{DQuat, DVec3};
+use glam::{DQuat, DVec3, Quat, Vec3};
 use std::time::Instant;
 
 /// Name of the fall clip in a wind: `fall_calm`, `fall_breeze`, `fall_strong`.
@@ -101,6 +103,11 @@ impl Default for FallSettings {
 /// Why a fall could not be baked.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum FallError {
+    #[error("{clip}: {source}")]
+    Sway {
+        clip: String,
+        source: PlantSwayError,
+    },
     #[error(
         "{node} in {clip} did not come to rest on the ground within {cap_s} s of its release: \
          it was {height_m:.2} m up{where_}"
@@ -141,6 +148,12 @@ pub struct PetalFall {
     /// Oscillation frequency of the petal's tilt in free flight (before landing, not touching
     /// the stem), Hz.
     pub flutter_hz: f64,
+    /// The link of the stem its flower rides on and the flower's rest frame: at rest on the
+    /// ground it is held still in the world while the flower sways on.
+    pub link: usize,
+    pub flower_rest: Placement,
+    /// Farthest a vertex lies from the node's origin, m (for the held keys' tolerance).
+    pub reach_m: f64,
 }
 
 /// All petals in one wind.
@@ -148,6 +161,8 @@ pub struct PetalFall {
 pub struct FallResult {
     pub wind: Beaufort,
     pub petals: Vec<PetalFall>,
+    /// The plant's sway in this wind: the frames the petals are baked in move with it.
+    pub sway: Sway,
     /// Wall-clock time of the simulation, s.
     pub wall_s: f64,
 }
@@ -188,7 +203,8 @@ pub fn flower_release_times(table: &SpeciesTable, k: usize) -> Vec<Vec<f64>> {
 }
 
 /// Capsules around the stem's segments, the branches and pedicels, and every receptacle.
-fn obstacles(table: &SpeciesTable, plant: &PlantGeometry) -> Obstacles {
+fn obstacles(table: &SpeciesTable, plant: &PlantGeometry) -> (Obstacles, Vec<Option<usize>>) {
+    let anchors = sway::anchors(table, plant);
     let chain = |axis: &crate::geometry::stem::StemAxis, place: &dyn Fn(DVec3) -> DVec3| {
         (0..axis.centres.len() - 1)
             .map(|k| Capsule {
@@ -199,16 +215,18 @@ fn obstacles(table: &SpeciesTable, plant: &PlantGeometry) -> Obstacles {
             .collect::<Vec<_>>()
     };
     let mut capsules = chain(&plant.stem_axis, &|p| p);
-    for side in plant
-        .axes
-        .iter()
-        .filter(|a| !a.placement.name.starts_with("petiole"))
-    {
+    let mut links: Vec<Option<usize>> = (0..capsules.len()).map(Some).collect();
+    for (side, &link) in plant.axes.iter().zip(&anchors.axes) {
+        if side.placement.name.starts_with("petiole") {
+            continue;
+        }
         let shape = &plant.axis_shapes[side.shape].shape;
         capsules.extend(chain(&shape.path, &|p| side.placement.apply(p)));
+        links.resize(capsules.len(), link);
     }
     let r = table.flower.receptacle_radius_m;
-    for flower in &plant.flowers {
+    for (flower, &link) in plant.flowers.iter().zip(&anchors.flowers) {
+        links.push(Some(link));
         let base = flower.frame.translation;
         let up = flower.frame.rotation * DVec3::Y;
         // Half the receptacle's radius: attached petals' bases sit at its rim and must not
@@ -219,11 +237,12 @@ fn obstacles(table: &SpeciesTable, plant: &PlantGeometry) -> Obstacles {
             radius: 0.5 * r,
         });
     }
-    Obstacles {
+    let obstacles = Obstacles {
         ground: HeightField::default(),
         has_ground: true,
         capsules,
-    }
+    };
+    (obstacles, links)
 }
 
 /// What every petal of one fall shares.
@@ -231,6 +250,9 @@ struct FallWorld<'a> {
     params: StepParams,
     wind: Wind,
     obstacles: Obstacles,
+    /// The link of the stem each capsule of `obstacles` rides on (None: on the ground).
+    capsule_links: Vec<Option<usize>>,
+    sway: Sway,
     settings: &'a FallSettings,
     clip: String,
 }
@@ -249,8 +271,10 @@ struct Member {
 /// whole flower), and when and how it lets go.
 struct ShedBody {
     shell: RigidShell,
-    /// The frame of the flower it grows on (plant frame).
+    /// The frame of the flower it grows on (plant frame, at rest).
     flower: Placement,
+    /// The link of the stem that flower rides on.
+    link: usize,
     /// The body's frame in the flower's frame while attached and wilted, when it lets go.
     placement: Placement,
     /// Its frame before it wilted (the same as `placement` if it does not wilt).
@@ -271,17 +295,54 @@ pub fn simulate(
     settings: &FallSettings,
 ) -> Result<FallResult, FallError> {
     let started = Instant::now();
+    let bodies = shed_bodies(table, plant, settings);
+    let clip = clip_name(wind_kind);
+    let last_release = bodies.iter().map(|b| b.scheduled_s).fold(0.0, f64::max);
+    // The sway is simulated before the petals, over as long as the fall will take; a fall that
+    // outlasts the guess is run again over a sway long enough (the same bytes either way).
+    let mut horizon = last_release + SWAY_FLIGHT_ALLOWANCE_S;
+    loop {
+        let sway =
+            Sway::simulate(table, plant, wind_kind, horizon).map_err(|source| FallError::Sway {
+                clip: clip.clone(),
+                source,
+            })?;
+        let mut result = fall_in(table, plant, wind_kind, settings, &bodies, sway)?;
+        let needed = result.duration() + END_HOLD_S;
+        if needed <= horizon {
+            result.wall_s = started.elapsed().as_secs_f64();
+            return Ok(result);
+        }
+        horizon = needed + SWAY_FLIGHT_ALLOWANCE_S;
+    }
+}
+
+/// How long after the last scheduled release the sway is first simulated for, s (a petal takes
+/// a few seconds to fall and settle; a longer fall runs again).
+pub const SWAY_FLIGHT_ALLOWANCE_S: f64 = 12.0;
+
+/// Every body's fall in one wind, the plant swaying as `sway` says.
+fn fall_in(
+    table: &SpeciesTable,
+    plant: &PlantGeometry,
+    wind_kind: Beaufort,
+    settings: &FallSettings,
+    bodies: &[ShedBody],
+    sway: Sway,
+) -> Result<FallResult, FallError> {
     let mut params = settings.step;
     params.aero = aero_model(table);
+    let (obstacles, capsule_links) = obstacles(table, plant);
     let mut world = FallWorld {
         params,
         // The turbulence has the surface layer's scales at the flower's height.
-        wind: Wind::at_reference_height(wind_kind, table.seed ^ 0x3173, plant.flower.translation.y),
-        obstacles: obstacles(table, plant),
+        wind: sway::petal_wind(wind_kind, table, plant),
+        obstacles,
+        capsule_links,
+        sway,
         settings,
         clip: clip_name(wind_kind),
     };
-    let bodies = shed_bodies(table, plant, settings);
     let mut order: Vec<(f64, usize)> = bodies
         .iter()
         .enumerate()
@@ -296,7 +357,8 @@ pub fn simulate(
     Ok(FallResult {
         wind: wind_kind,
         petals,
-        wall_s: started.elapsed().as_secs_f64(),
+        sway: world.sway,
+        wall_s: 0.0,
     })
 }
 
@@ -322,17 +384,27 @@ fn shed_bodies(
         })
         .collect();
     let mut bodies = Vec::new();
-    for head in plant.flowers.iter().filter(|head| head.plan.opens) {
+    let links = sway::anchors(table, plant).flowers;
+    for (head, &link) in plant
+        .flowers
+        .iter()
+        .zip(&links)
+        .filter(|(h, _)| h.plan.opens)
+    {
         let releases: Vec<Vec<f64>> = flower_release_times(table, head.plan.index)
             .into_iter()
             .map(|whorl| whorl.into_iter().map(|t| t + head.plan.offset_s).collect())
             .collect();
         match table.fall.shedding {
-            Shedding::PetalByPetal | Shedding::WiltThenDrop => {
-                bodies.extend(single_bodies(table, plant, head, &shells, &releases))
-            }
+            Shedding::PetalByPetal | Shedding::WiltThenDrop => bodies.extend(single_bodies(
+                table,
+                plant,
+                (head, link),
+                &shells,
+                &releases,
+            )),
             Shedding::WholeCorolla | Shedding::WholeFlower => {
-                bodies.push(whole_body(table, plant, head, &shells, &releases))
+                bodies.push(whole_body(table, plant, (head, link), &shells, &releases))
             }
         }
     }
@@ -344,7 +416,7 @@ fn shed_bodies(
 fn single_bodies(
     table: &SpeciesTable,
     plant: &PlantGeometry,
-    head: &FlowerGeometry,
+    (head, link): (&FlowerGeometry, usize),
     shells: &[RigidShell],
     releases: &[Vec<f64>],
 ) -> Vec<ShedBody> {
@@ -359,6 +431,7 @@ fn single_bodies(
             bodies.push(ShedBody {
                 shell: shells[w].clone(),
                 flower: head.frame.clone(),
+                link,
                 placement: wilted,
                 turgid: placement.clone(),
                 members: vec![Member {
@@ -380,7 +453,7 @@ fn single_bodies(
 fn whole_body(
     table: &SpeciesTable,
     plant: &PlantGeometry,
-    head: &FlowerGeometry,
+    (head, link): (&FlowerGeometry, usize),
     shells: &[RigidShell],
     releases: &[Vec<f64>],
 ) -> ShedBody {
@@ -429,6 +502,7 @@ fn whole_body(
     ShedBody {
         shell: RigidShell::compound(&parts),
         flower: head.frame.clone(),
+        link,
         placement: frame.clone(),
         turgid: frame,
         members,
@@ -623,13 +697,27 @@ fn fall_one(
     table: &SpeciesTable,
     world: &mut FallWorld,
 ) -> Result<Vec<PetalFall>, FallError> {
-    let (shell, settings, flower) = (&body.shell, world.settings, &body.flower);
+    let (shell, settings) = (&body.shell, world.settings);
+    let flower = &world.sway.placement(body.link, &body.flower, release_s);
     // It lets go of what it grew on (the receptacle, for a whole flower): capsules its
-    // contact vertices start inside are no obstacle to it.
+    // contact vertices start inside are no obstacle to it. The stem and the receptacles stand
+    // where the sway has them at the release (and stay there for this flight).
     let rotation = flower.rotation * body.placement.rotation;
     let centre = flower.apply(body.placement.translation) + rotation * shell.centre_of_mass;
     let all = std::mem::take(&mut world.obstacles.capsules);
-    world.obstacles.capsules = all
+    let moved: Vec<Capsule> = all
+        .iter()
+        .zip(&world.capsule_links)
+        .map(|(c, &link)| match link {
+            Some(link) => Capsule {
+                a: world.sway.place(link, c.a, release_s),
+                b: world.sway.place(link, c.b, release_s),
+                radius: c.radius,
+            },
+            None => *c,
+        })
+        .collect();
+    world.obstacles.capsules = moved
         .iter()
         .filter(|c| {
             !shell
@@ -651,12 +739,23 @@ fn fall_one(
             .iter()
             .map(|v| end.position + end.orientation * *v + DVec3::Y * margin),
     );
-    let keys = bake_keys(&mut flight.record, shell, flower, settings.tolerance);
+    let frame_at = |t: f64| world.sway.placement(body.link, &body.flower, release_s + t);
+    let keys = bake_keys(&mut flight.record, shell, &frame_at, settings.tolerance);
     let attached = attached_keys(body, release_s, table.fall.wilt_s);
+    let reach = shell
+        .vertices
+        .iter()
+        .map(|v| (*v + shell.centre_of_mass).length())
+        .fold(0.0, f64::max);
     Ok(body
         .members
         .iter()
-        .map(|m| member_fall(m, &flight, &keys, &attached, release_s, settings))
+        .map(|m| PetalFall {
+            link: body.link,
+            flower_rest: body.flower.clone(),
+            reach_m: reach + m.translation.length(),
+            ..member_fall(m, &flight, &keys, &attached, release_s, settings)
+        })
         .collect())
 }
 
@@ -701,6 +800,14 @@ fn member_fall(
         translations,
         rotations,
         keys: keys.to_vec(),
+        link: 0,
+        flower_rest: Placement {
+            name: String::new(),
+            translation: DVec3::ZERO,
+            rotation: DQuat::IDENTITY,
+            scale: 1.0,
+        },
+        reach_m: 0.0,
     }
 }
 
@@ -729,15 +836,22 @@ fn attached_keys(body: &ShedBody, release_s: f64, wilt_s: f64) -> Vec<(f64, DVec
 
 /// Follows one body from its release until it rests on the ground, or fails.
 fn fly(body: &ShedBody, release_s: f64, world: &FallWorld) -> Result<Flight, FallError> {
-    let (shell, settings, flower) = (&body.shell, world.settings, &body.flower);
+    let (shell, settings) = (&body.shell, world.settings);
+    let frame_at = |t: f64| world.sway.placement(body.link, &body.flower, t);
+    let flower = &frame_at(release_s);
     let inertia = Inertia::new(shell, &world.params.aero);
     let mesh_rotation = flower.rotation * body.placement.rotation;
     let mesh_origin = flower.apply(body.placement.translation);
+    // It leaves with the flower's motion: the velocity of its centre on the swaying link and
+    // the link's spin.
+    let rest_centre = body.flower.apply(body.placement.translation)
+        + body.flower.rotation * body.placement.rotation * shell.centre_of_mass;
+    let (velocity, spin) = world.sway.velocity(body.link, rest_centre, release_s);
     let mut state = BodyState {
         position: mesh_origin + mesh_rotation * shell.centre_of_mass,
         orientation: mesh_rotation,
-        velocity: DVec3::ZERO,
-        angular_velocity: flower.rotation * body.spin,
+        velocity,
+        angular_velocity: spin + flower.rotation * body.spin,
     };
     let start = state.position;
     let mut record = FlightRecord {
@@ -776,7 +890,7 @@ fn fly(body: &ShedBody, release_s: f64, world: &FallWorld) -> Result<Flight, Fal
             per_sample
         };
         if n % every == 0 || resting {
-            record.push(n as f64 * dt, shell, flower, &state);
+            record.push(n as f64 * dt, shell, &frame_at(t), &state);
         }
         if n % per_sample == 0 && landed_at.is_none() && !touching.any() {
             record.tilt.push((state.orientation * shell.mean_normal).x);
@@ -824,11 +938,12 @@ fn lowest_drawn_point(shell: &RigidShell, flower: &Placement, t: DVec3, r: DQuat
 fn bake_keys(
     record: &mut FlightRecord,
     shell: &RigidShell,
-    flower: &Placement,
+    frame_at: &dyn Fn(f64) -> Placement,
     tolerance: Tolerance,
 ) -> Vec<usize> {
     same_hemisphere(&mut record.rotations);
-    let above_ground = |translation: DVec3, rotation: DQuat| {
+    let above_ground = |time: f64, translation: DVec3, rotation: DQuat| {
+        let flower = &frame_at(time);
         let com = flower.apply(translation) + flower.rotation * rotation * shell.centre_of_mass;
         // Cheap bound first: a petal whose bounding sphere clears the ground clears it.
         com.y - shell.bounding_radius - shell.chord_error_m >= 0.0
@@ -852,23 +967,29 @@ fn bake_keys(
     // How far each sample's drawn petal may move before it could reach below the ground: its
     // bounding sphere's clearance, or (near the ground) its lowest drawn point's, plus the
     // rounding allowance. Poses within it need no check (`reduce_with_clearance`).
-    let clearance: Vec<f64> = record
-        .translations
-        .iter()
-        .zip(&record.rotations)
-        .map(|(&translation, &rotation)| {
+    let times = &record.times;
+    let clearance: Vec<f64> = (0..times.len())
+        .map(|k| {
+            let (translation, rotation) = (record.translations[k], record.rotations[k]);
+            let flower = &frame_at(times[k]);
             let com = flower.apply(translation) + flower.rotation * rotation * shell.centre_of_mass;
             let sphere = com.y - shell.bounding_radius - shell.chord_error_m;
-            if sphere >= tolerance.translation_m {
+            let clear = if sphere >= tolerance.translation_m {
                 sphere
             } else {
                 sphere.max(
                     lowest_drawn_point(shell, flower, translation, rotation) + GROUND_ROUNDING_M,
                 )
-            }
+            };
+            // The swaying flower carries the pose on until the next sample: the clearance is
+            // what is left after that move.
+            let next = &frame_at(times[(k + 1).min(times.len() - 1)]);
+            let carried = (next.apply(translation) - flower.apply(translation)).length()
+                + next.rotation.angle_between(flower.rotation) * reach;
+            clear - carried
         })
         .collect();
-    let keys = reduce_with_clearance(
+    let keys = reduce_with_clearance_at(
         &record.times,
         &record.translations,
         &record.rotations,
@@ -880,13 +1001,7 @@ fn bake_keys(
         &clearance,
         above_ground,
     );
-    lift_clear_of_ground(
-        &mut record.translations,
-        &record.rotations,
-        &keys,
-        flower,
-        shell,
-    );
+    lift_clear_of_ground(record, &keys, frame_at, shell);
     keys
 }
 
@@ -894,27 +1009,34 @@ fn bake_keys(
 /// (checked at eighths of each span): by the dip, in world +Y, so the whole span clears it.
 /// Raising only lifts neighbouring spans, so one pass suffices.
 fn lift_clear_of_ground(
-    translations: &mut [DVec3],
-    rotations: &[DQuat],
+    record: &mut FlightRecord,
     keys: &[usize],
-    flower: &Placement,
+    frame_at: &dyn Fn(f64) -> Placement,
     shell: &RigidShell,
 ) {
-    let up_local = flower.rotation.inverse() * DVec3::Y;
+    let (translations, rotations, times) =
+        (&mut record.translations, &record.rotations, &record.times);
     for w in keys.windows(2) {
         let (a, b) = (w[0], w[1]);
         let mut dip = 0.0f64;
+        let mut up_local = DVec3::Y;
         for k in 1..8 {
             let s = k as f64 / 8.0;
             let (t, r) = (
                 translations[a].lerp(translations[b], s),
                 rotations[a].slerp(rotations[b], s),
             );
-            dip = dip.max(-lowest_drawn_point(shell, flower, t, r));
+            let flower = frame_at(times[a] + (times[b] - times[a]) * s);
+            let d = -lowest_drawn_point(shell, &flower, t, r);
+            if d > dip {
+                dip = d;
+                up_local = flower.rotation.inverse() * DVec3::Y;
+            }
         }
         if dip > 0.0 {
-            translations[a] += up_local * dip;
-            translations[b] += up_local * dip;
+            // The flower turns a little over a span: a margin of a tenth keeps the lift clear.
+            translations[a] += up_local * dip * 1.1;
+            translations[b] += up_local * dip * 1.1;
         }
     }
 }
@@ -963,9 +1085,16 @@ pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) 
             rotations.push(petal.rotations[k].as_quat().normalize());
         }
         if times.last().is_some_and(|&last| last < end) {
-            times.push(end);
-            translations.push(*translations.last().expect("a key"));
-            rotations.push(*rotations.last().expect("a key"));
+            let from = *times.last().expect("a key") as f64 - offset_s;
+            let (t, r) = (
+                *translations.last().expect("a key"),
+                *rotations.last().expect("a key"),
+            );
+            for (at, t, r) in held_on_ground(result, petal, (t, r), from, end as f64 - offset_s) {
+                times.push((offset_s + at) as f32);
+                translations.push(t.as_vec3());
+                rotations.push(r.as_quat().normalize());
+            }
         }
         if with_weights && petal.petal {
             tracks.push(Track {
@@ -991,10 +1120,68 @@ pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) 
             interpolation: Interpolation::Linear,
         });
     }
+    tracks.extend(result.sway.tracks(offset_s, end as f64));
     Clip {
         name: name.to_string(),
         tracks,
     }
+}
+
+/// The keys that hold a petal at rest on the ground, still in the world, from `from_s` to
+/// `end_s` (fall time) while the flower it hangs under in the file sways on: its last pose
+/// carried through the flower's motion, sampled every sway step (a petal metres from a flower
+/// that turns by milliradians in tens of milliseconds moves millimetres between coarser samples)
+/// and reduced to the fall's tolerance at every vertex. Just the end key when the flower stands still.
+fn held_on_ground(
+    result: &FallResult,
+    petal: &PetalFall,
+    (t, r): (Vec3, Quat),
+    from_s: f64,
+    end_s: f64,
+) -> Vec<(f64, DVec3, DQuat)> {
+    let sway = &result.sway;
+    let frame = |time: f64| sway.placement(petal.link, &petal.flower_rest, time);
+    let (t, r) = (t.as_dvec3(), r.as_dquat());
+    if sway.record.is_none() {
+        return vec![(end_s, t, r)];
+    }
+    let tolerance = FallSettings::default().tolerance.translation_m;
+    // Held the keys' tolerance above where it came to rest, so that no reduced key can put it
+    // below the ground.
+    let start = frame(from_s);
+    let world = (start.apply(t) + DVec3::Y * tolerance, start.rotation * r);
+    // On the sway's own grid (its keys lie on it: `SWAY_SAMPLE_S` is a whole number of steps),
+    // so that every kink of the flower's interpolated motion is a sample.
+    let step = crate::physics::sway::SWAY_STEP_S;
+    let first = (from_s / step).floor() as usize + 1;
+    let last = (end_s / step).ceil() as usize;
+    let times: Vec<f64> = std::iter::once(from_s)
+        .chain(
+            (first..last)
+                .map(|k| k as f64 * step)
+                .filter(|&t| t > from_s && t < end_s),
+        )
+        .chain(std::iter::once(end_s))
+        .collect();
+    let (translations, mut rotations): (Vec<DVec3>, Vec<DQuat>) = times
+        .iter()
+        .map(|&time| {
+            let f = frame(time);
+            let inv = f.rotation.inverse();
+            (inv * (world.0 - f.translation), (inv * world.1).normalize())
+        })
+        .unzip();
+    same_hemisphere(&mut rotations);
+    let tol = Tolerance {
+        translation_m: tolerance,
+        vertex_reach_m: petal.reach_m,
+        ..Tolerance::default()
+    };
+    let keys = super::keyframes::reduce(&times, &translations, &rotations, tol, |_, _| true);
+    keys.into_iter()
+        .skip(1)
+        .map(|k| (times[k], translations[k], rotations[k]))
+        .collect()
 }
 
 /// Summary figures of one fall, for `build --report`.

@@ -80,6 +80,21 @@ pub fn reduce_with_clearance(
     clearance: &[f64],
     allowed: impl Fn(DVec3, DQuat) -> bool,
 ) -> Vec<usize> {
+    reduce_with_clearance_at(times, translations, rotations, tol, clearance, |_, t, r| {
+        allowed(t, r)
+    })
+}
+
+/// [`reduce_with_clearance`] whose `allowed` is also told the time of the pose it judges (for
+/// a node whose parent moves: a swaying flower's petal).
+pub fn reduce_with_clearance_at(
+    times: &[f64],
+    translations: &[DVec3],
+    rotations: &[DQuat],
+    tol: Tolerance,
+    clearance: &[f64],
+    allowed: impl Fn(f64, DVec3, DQuat) -> bool,
+) -> Vec<usize> {
     let n = times.len();
     if n <= 2 {
         return (0..n).collect();
@@ -108,7 +123,8 @@ pub fn reduce_with_clearance(
         } else {
             corner_error(tol.vertex_box?, t - translations[k], r, rotations[k])
         };
-        (error <= tol.translation_m && (clear(k, error) || allowed(t, r))).then_some(error)
+        (error <= tol.translation_m && (clear(k, error) || allowed(times[k], t, r)))
+            .then_some(error)
     };
     let fits = |a: usize, b: usize| -> bool {
         // Between samples k and k + 1 the interpolation moves a vertex by at most the span's
@@ -128,7 +144,7 @@ pub fn reduce_with_clearance(
             let along = span * (mid - times[k]) / (times[b] - times[a]);
             clear(k, error + along) || {
                 let (t, r) = pose(a, b, mid);
-                allowed(t, r)
+                allowed(mid, t, r)
             }
         })
     };

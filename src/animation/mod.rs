@@ -8,6 +8,7 @@ pub mod bloom;
 pub mod fall;
 pub mod keyframes;
 pub mod seasons;
+pub mod sway;
 
 use crate::species::SpeciesTable;
 use glam::{Quat, Vec3};

@@ -343,6 +343,7 @@ mod tests {
                 seg(0.0035, 0.003, 10.0, 0.0),
             ],
             color: Colour("#336622".into()),
+            staked: false,
         }
     }
 

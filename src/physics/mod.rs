@@ -20,6 +20,7 @@ pub mod body;
 pub mod contact;
 pub mod shell;
 pub mod step;
+pub mod sway;
 pub mod wind;
 
 pub use aero::AeroModel;

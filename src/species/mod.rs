@@ -148,6 +148,10 @@ pub struct Stem {
     pub segments: Vec<StemSegment>,
     /// Stem colour, "#rrggbb" (sRGB).
     pub color: Colour,
+    /// Tied to a stake (default false): the stem does not sway, as a cultivated moth orchid's
+    /// flower spike is usually staked; what rides on it still moves with its own joints.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub staked: bool,
 }
 
 /// One frustum of the stem.

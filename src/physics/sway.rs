@@ -1,0 +1,698 @@
+//! The main stem's sway in the wind: the five frustums as a chain of rigid links hinged at the
+//! frustum joints, each hinge a rotational spring matched to the beam's bending stiffness EI,
+//! loaded by gravity (P-Delta) and by the drag of the stem, the leaves and the flower heads on
+//! their velocity relative to the air (the same wind field as the petals, `wind`).
+//!
+//! Why rigid links and not beam elements: the stem is drawn as five rigid frustums, and a part
+//! riding rigidly on its frustum's joint (a leaf, a pedicel, a flower) then stays exactly on the
+//! drawn stem; a hinge spring of k = EI/ℓ over the stretch of stem the hinge stands for (half a
+//! link at the base) gives the cantilever's tip deflection under a tip load within 2 % with five
+//! links (the midpoint rule of ∫(L−x)²/EI dx) and its tip rotation exactly.
+//!
+//! Degrees of freedom: per link, its small rotation about world X and world Z (absolute, not
+//! relative to the link below), so a point r on link j moves by Σ_{i<j} φᵢ × ℓᵢ + φⱼ × (r − cⱼ).
+//! The motion is linear (mass, stiffness and damping matrices fixed at the drawn pose, which is
+//! taken to be the equilibrium under gravity); the drawn rotation of a link is the exact
+//! rotation of its rotation vector, so links keep their length. Integration: Newmark's average
+//! acceleration rule (unconditionally stable, no numerical damping) with the air load taken from
+//! the previous step, which is stable while the drag's relaxation rate times the step stays
+//! well below 2 (at most ~0.2 here).
+
+use super::{Wind, AIR_DENSITY, GRAVITY};
+use glam::{DQuat, DVec3};
+
+/// Effective Young's modulus of a herbaceous flower stem, Pa. UNCONFIRMED: plant tissues span
+/// 0.3 MPa (parenchyma) to 30 GPa (Gibson 2012, J R Soc Interface 9:2749); for tulip and lily
+/// scapes physics-references.md §7 estimates 0.1–0.5 GPa from the demand that a stem carrying
+/// its flower stands well below buckling. The upper end is taken: a 0.75 m lily stem of
+/// 10 → 7 mm with four 10 g flowers at its top has a buckling load π²EI/(4L²) of only 1.7 times
+/// their weight at 0.5 GPa (and below their weight at 0.1 GPa), so a lower modulus would have the
+/// bundled lily buckle.
+pub const STEM_YOUNGS_MODULUS_PA: f64 = 0.5e9;
+/// Density of fresh stem tissue, kg/m³ (UNCONFIRMED: physics-references.md §7, 800–1000 for
+/// water and air spaces; the middle).
+pub const STEM_DENSITY_KG_M3: f64 = 900.0;
+/// Structural damping ratio of the stem's first two modes (UNCONFIRMED: physics-references.md
+/// §7, flower stalks 0.03–0.10, higher with leaves and flower; trees below 0.05 internally,
+/// Moore & Maguire 2004). The air's damping comes on top from the relative-velocity drag.
+pub const STEM_DAMPING_RATIO: f64 = 0.05;
+/// Drag coefficient of the stem in cross-flow (physics-references.md §7: C_D ≈ 1 + 10 Re^(−2/3),
+/// 1.0–1.2 for Re 10³–10⁵; stems of 3–10 mm in 1–8 m/s have Re 200–5000).
+pub const STEM_DRAG_COEFFICIENT: f64 = 1.2;
+/// Normal-force coefficient of a leaf blade and of a flower head seen as a plate (aero.rs's
+/// finite-plate normal drag, Hoerner 1965).
+pub const PLATE_DRAG_COEFFICIENT: f64 = super::aero::FINITE_PLATE_NORMAL_DRAG;
+/// Vogel exponent of a leaf's drag, F ∝ U^(2+𝒱) above the onset of reconfiguration: −2/3 for
+/// flexible slender plates (Alben, Shelley & Zhang 2002, Nature 420:479, via
+/// physics-references.md §7); broad leaves roll into cones and their C_D falls with speed
+/// (Vogel 1989, J Exp Bot 40:941).
+pub const LEAF_VOGEL_EXPONENT: f64 = -2.0 / 3.0;
+/// Relative air speed at which a leaf starts to reconfigure, m/s. UNCONFIRMED: reconfiguration
+/// starts at a Cauchy number Ca = ρ C_D U² L³/(2EI) ~ 1 (physics-references.md §7); a strap
+/// leaf 15 cm long, 0.3 mm thick, of lamina modulus ~50 MPa (estimate) gives U ≈ 0.2 m/s per
+/// unit width, a broader, stiffer blade more: 1 m/s is taken, so a leaf is a rigid plate in the
+/// calm and the lightest breeze and reconfigures in the breeze and the strong breeze.
+pub const LEAF_RECONFIGURATION_ONSET_M_S: f64 = 1.0;
+/// Fresh mass of a leaf blade per area, kg/m² (UNCONFIRMED: a herb's dry leaf mass per area of
+/// ~50 g/m² at 80 % water).
+pub const LEAF_AREAL_DENSITY_KG_M2: f64 = 0.25;
+/// Time step of the sway, s: the first modes are 0.3–5 Hz; the stiff top modes (tens of Hz)
+/// are integrated stably by the implicit rule and damped.
+pub const SWAY_STEP_S: f64 = 0.004;
+/// Steps between evaluations of the wind at the loads, interpolated linearly between (20 ms:
+/// the field's shortest time scale at stem heights, L_w/U ≈ 0.03 s in the strong breeze at
+/// 0.5 m, is longer; `wind::GUST_SPAN_S` is 10 ms for the faster petals).
+pub const WIND_SPAN_STEPS: usize = 5;
+
+/// How the air pushes on one load point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Drag {
+    /// A stretch of stem: cross-flow drag on the velocity across `axis`, per `diameter × length`.
+    Cylinder { axis: DVec3, frontal_area: f64 },
+    /// A plate of one-sided `area` with unit `normal`: pressure drag along the normal, reduced
+    /// above [`LEAF_RECONFIGURATION_ONSET_M_S`] if it `reconfigures` (a leaf).
+    Plate {
+        normal: DVec3,
+        area: f64,
+        reconfigures: bool,
+    },
+    /// A bluff body (a flower head) of frontal `area` whatever the direction.
+    Bluff { area: f64 },
+}
+
+/// A mass and air load riding on one link.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Load {
+    pub link: usize,
+    /// Its point at rest, world, m.
+    pub point: DVec3,
+    pub mass: f64,
+    pub drag: Drag,
+}
+
+/// The stem as hinged links with its loads.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    /// The hinge points c₀ … c_{n−1} and the top c_n at rest, world, m.
+    pub joints: Vec<DVec3>,
+    /// Per hinge, N·m/rad.
+    pub stiffness: Vec<f64>,
+    pub loads: Vec<Load>,
+    /// Structural damping ratio of the first two modes.
+    pub damping_ratio: f64,
+    /// Gravity, m/s² ([`GRAVITY`]; 0 to compare with the beam formulas, which have none).
+    pub gravity: f64,
+}
+
+/// Dense square matrix, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matrix {
+    pub n: usize,
+    pub a: Vec<f64>,
+}
+
+impl Matrix {
+    fn zeros(n: usize) -> Matrix {
+        Matrix {
+            n,
+            a: vec![0.0; n * n],
+        }
+    }
+    fn at(&self, i: usize, j: usize) -> f64 {
+        self.a[i * self.n + j]
+    }
+    fn add(&mut self, i: usize, j: usize, v: f64) {
+        self.a[i * self.n + j] += v;
+    }
+    fn mul(&self, x: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .map(|i| (0..self.n).map(|j| self.at(i, j) * x[j]).sum())
+            .collect()
+    }
+    fn combine(&self, s: f64, other: &Matrix, t: f64) -> Matrix {
+        Matrix {
+            n: self.n,
+            a: self
+                .a
+                .iter()
+                .zip(&other.a)
+                .map(|(x, y)| s * x + t * y)
+                .collect(),
+        }
+    }
+}
+
+/// Lower Cholesky factor of a symmetric positive definite matrix, or None if it is not.
+fn cholesky(m: &Matrix) -> Option<Matrix> {
+    let n = m.n;
+    let mut l = Matrix::zeros(n);
+    for i in 0..n {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l.at(i, k) * l.at(j, k)).sum();
+            if i == j {
+                let d = m.at(i, i) - s;
+                if d <= 0.0 {
+                    return None;
+                }
+                l.a[i * n + i] = d.sqrt();
+            } else {
+                l.a[i * n + j] = (m.at(i, j) - s) / l.at(j, j);
+            }
+        }
+    }
+    Some(l)
+}
+
+/// Solves L Lᵀ x = b.
+fn solve(l: &Matrix, b: &[f64]) -> Vec<f64> {
+    let n = l.n;
+    let mut y = vec![0.0; n];
+    for i in 0..n {
+        y[i] = (b[i] - (0..i).map(|k| l.at(i, k) * y[k]).sum::<f64>()) / l.at(i, i);
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        x[i] = (y[i] - (i + 1..n).map(|k| l.at(k, i) * x[k]).sum::<f64>()) / l.at(i, i);
+    }
+    x
+}
+
+/// Eigenvalues of a symmetric matrix by cyclic Jacobi rotations, ascending.
+fn symmetric_eigenvalues(m: &Matrix) -> Vec<f64> {
+    let n = m.n;
+    let mut a = m.clone();
+    for _sweep in 0..100 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a.at(i, j).powi(2))
+            .sum();
+        if off < 1e-30 * a.a.iter().map(|x| x * x).sum::<f64>().max(1e-300) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = a.at(p, q);
+                if apq.abs() < 1e-300 {
+                    continue;
+                }
+                let theta = (a.at(q, q) - a.at(p, p)) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let (c, s) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
+                for k in 0..n {
+                    let (akp, akq) = (a.at(k, p), a.at(k, q));
+                    a.a[k * n + p] = c * akp - s * akq;
+                    a.a[k * n + q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a.at(p, k), a.at(q, k));
+                    a.a[p * n + k] = c * apk - s * aqk;
+                    a.a[q * n + k] = s * apk + c * aqk;
+                }
+            }
+        }
+    }
+    let mut values: Vec<f64> = (0..n).map(|i| a.at(i, i)).collect();
+    values.sort_by(f64::total_cmp);
+    values
+}
+
+/// Why a chain cannot sway.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SwayError {
+    #[error(
+        "the stem buckles under its load: its stiffness does not carry the weight above it \
+         (gravity's P-Delta exceeds the hinge springs)"
+    )]
+    Buckles,
+}
+
+/// The two rotation axes of every link's degrees of freedom.
+const AXES: [DVec3; 2] = [DVec3::X, DVec3::Z];
+
+impl Chain {
+    /// Degrees of freedom: two per link.
+    pub fn dofs(&self) -> usize {
+        2 * (self.joints.len() - 1)
+    }
+
+    /// How a point riding on `link` (rest position `p`) moves per unit of each degree of
+    /// freedom: (dof, displacement per radian).
+    pub fn jacobian(&self, link: usize, p: DVec3) -> Vec<(usize, DVec3)> {
+        let mut out = Vec::with_capacity(2 * (link + 1));
+        for i in 0..=link {
+            let lever = if i < link {
+                self.joints[i + 1] - self.joints[i]
+            } else {
+                p - self.joints[i]
+            };
+            for (a, axis) in AXES.iter().enumerate() {
+                out.push((2 * i + a, axis.cross(lever)));
+            }
+        }
+        out
+    }
+
+    /// Mass matrix of the loads, kg·m².
+    pub fn mass_matrix(&self) -> Matrix {
+        let mut m = Matrix::zeros(self.dofs());
+        for load in &self.loads {
+            let jac = self.jacobian(load.link, load.point);
+            for &(i, ji) in &jac {
+                for &(j, jj) in &jac {
+                    m.add(i, j, load.mass * ji.dot(jj));
+                }
+            }
+        }
+        m
+    }
+
+    /// Stiffness: the hinge springs on the relative rotation of neighbouring links, less
+    /// gravity's geometric stiffness (a load h above a hinge it hangs on adds −m g h: the
+    /// second-order drop of a tilted link, ½ φ × (φ × r)).
+    pub fn stiffness_matrix(&self) -> Matrix {
+        let mut k = Matrix::zeros(self.dofs());
+        for (h, &kh) in self.stiffness.iter().enumerate() {
+            for a in 0..2 {
+                let i = 2 * h + a;
+                k.add(i, i, kh);
+                if h > 0 {
+                    let j = 2 * (h - 1) + a;
+                    k.add(j, j, kh);
+                    k.add(i, j, -kh);
+                    k.add(j, i, -kh);
+                }
+            }
+        }
+        for load in &self.loads {
+            for i in 0..=load.link {
+                let top = if i < load.link {
+                    self.joints[i + 1]
+                } else {
+                    load.point
+                };
+                let rise = top.y - self.joints[i].y;
+                for a in 0..2 {
+                    k.add(2 * i + a, 2 * i + a, -load.mass * self.gravity * rise);
+                }
+            }
+        }
+        k
+    }
+
+    /// Natural frequencies, Hz, ascending.
+    pub fn natural_frequencies_hz(&self) -> Result<Vec<f64>, SwayError> {
+        let (m, k) = (self.mass_matrix(), self.stiffness_matrix());
+        let l = cholesky(&m).ok_or(SwayError::Buckles)?;
+        // A = L⁻¹ K L⁻ᵀ, column by column.
+        let n = m.n;
+        let mut lk = Matrix::zeros(n);
+        for j in 0..n {
+            let col: Vec<f64> = (0..n).map(|i| k.at(i, j)).collect();
+            for (i, y) in forward(&l, &col).into_iter().enumerate() {
+                lk.a[i * n + j] = y;
+            }
+        }
+        let mut a = Matrix::zeros(n);
+        for i in 0..n {
+            let row: Vec<f64> = (0..n).map(|j| lk.at(i, j)).collect();
+            a.a[i * n..(i + 1) * n].copy_from_slice(&forward(&l, &row));
+        }
+        let values = symmetric_eigenvalues(&a);
+        if values[0] <= 0.0 {
+            return Err(SwayError::Buckles);
+        }
+        Ok(values
+            .iter()
+            .map(|w2| w2.sqrt() / std::f64::consts::TAU)
+            .collect())
+    }
+
+    /// The generalised forces of world forces on the loads.
+    fn generalised(&self, forces: &[DVec3]) -> Vec<f64> {
+        let mut f = vec![0.0; self.dofs()];
+        for (load, force) in self.loads.iter().zip(forces) {
+            for (i, j) in self.jacobian(load.link, load.point) {
+                f[i] += j.dot(*force);
+            }
+        }
+        f
+    }
+
+    /// The link rotations under steady forces on the loads (K q = f).
+    pub fn static_response(&self, forces: &[DVec3]) -> Result<Vec<f64>, SwayError> {
+        let l = cholesky(&self.stiffness_matrix()).ok_or(SwayError::Buckles)?;
+        Ok(solve(&l, &self.generalised(forces)))
+    }
+
+    /// Displacement of a point riding on `link` for link rotations `q` (linear).
+    pub fn displacement(&self, link: usize, p: DVec3, q: &[f64]) -> DVec3 {
+        self.jacobian(link, p)
+            .into_iter()
+            .map(|(i, j)| j * q[i])
+            .sum()
+    }
+}
+
+/// Forward substitution L y = b.
+fn forward(l: &Matrix, b: &[f64]) -> Vec<f64> {
+    let n = l.n;
+    let mut y = vec![0.0; n];
+    for i in 0..n {
+        y[i] = (b[i] - (0..i).map(|k| l.at(i, k) * y[k]).sum::<f64>()) / l.at(i, i);
+    }
+    y
+}
+
+/// The air's force on a load moving at `v` in wind `w`, N.
+pub fn air_force(drag: &Drag, w: DVec3, v: DVec3) -> DVec3 {
+    let u = w - v;
+    let half_rho = 0.5 * AIR_DENSITY;
+    match *drag {
+        Drag::Cylinder { axis, frontal_area } => {
+            let across = u - axis * u.dot(axis);
+            half_rho * STEM_DRAG_COEFFICIENT * frontal_area * across.length() * across
+        }
+        Drag::Plate {
+            normal,
+            area,
+            reconfigures,
+        } => {
+            let un = u.dot(normal);
+            let speed = u.length();
+            let factor = if reconfigures && speed > LEAF_RECONFIGURATION_ONSET_M_S {
+                (speed / LEAF_RECONFIGURATION_ONSET_M_S).powf(LEAF_VOGEL_EXPONENT)
+            } else {
+                1.0
+            };
+            half_rho * PLATE_DRAG_COEFFICIENT * area * un * un.abs() * factor * normal
+        }
+        Drag::Bluff { area } => half_rho * PLATE_DRAG_COEFFICIENT * area * u.length() * u,
+    }
+}
+
+/// The chain's motion, sampled every [`SWAY_STEP_S`] from t = 0.
+#[derive(Clone, Debug)]
+pub struct SwayRecord {
+    pub dt: f64,
+    /// Link rotations per sample (two per link, about world X and Z), rad.
+    pub q: Vec<Vec<f64>>,
+    /// Their rates, rad/s.
+    pub rate: Vec<Vec<f64>>,
+}
+
+impl SwayRecord {
+    /// World rotation of `link` at sample `k`: the exact rotation of its rotation vector.
+    pub fn rotation(&self, k: usize, link: usize) -> DQuat {
+        let q = &self.q[k];
+        DQuat::from_scaled_axis(DVec3::new(q[2 * link], 0.0, q[2 * link + 1]))
+    }
+}
+
+impl Chain {
+    /// Sways the chain in `wind` from t = 0 to `duration_s`, starting bent by the mean wind
+    /// at rest (so the clip opens in the wind, not with a jolt). The wind is sampled at each
+    /// load's rest point: the stem moves centimetres, the eddies span metres.
+    pub fn simulate(&self, wind: &Wind, duration_s: f64) -> Result<SwayRecord, SwayError> {
+        let dt = SWAY_STEP_S;
+        let (m, k) = (self.mass_matrix(), self.stiffness_matrix());
+        let c = self.rayleigh(&m, &k)?;
+        // Newmark, average acceleration: K_eff = K + (2/dt) C + (4/dt²) M.
+        let keff = k
+            .combine(1.0, &c, 2.0 / dt)
+            .combine(1.0, &m, 4.0 / (dt * dt));
+        let lk = cholesky(&keff).ok_or(SwayError::Buckles)?;
+        let lm = cholesky(&m).ok_or(SwayError::Buckles)?;
+        let mean: Vec<DVec3> = self
+            .loads
+            .iter()
+            .map(|l| {
+                air_force(
+                    &l.drag,
+                    wind.direction * wind.mean_speed(l.point.y),
+                    DVec3::ZERO,
+                )
+            })
+            .collect();
+        let mut q = self.static_response(&mean)?;
+        let mut rate = vec![0.0; q.len()];
+        let jacobians: Vec<Vec<(usize, DVec3)>> = self
+            .loads
+            .iter()
+            .map(|l| self.jacobian(l.link, l.point))
+            .collect();
+        // The wind at every load, evaluated every WIND_SPAN_STEPS steps and interpolated.
+        let winds_at =
+            |t: f64| -> Vec<DVec3> { self.loads.iter().map(|l| wind.at(l.point, t)).collect() };
+        let forces_at = |winds: &[DVec3], rate: &[f64]| -> Vec<f64> {
+            let mut f = vec![0.0; rate.len()];
+            for ((load, jac), w) in self.loads.iter().zip(&jacobians).zip(winds) {
+                let v: DVec3 = jac.iter().map(|&(i, j)| j * rate[i]).sum();
+                let force = air_force(&load.drag, *w, v);
+                for &(i, j) in jac {
+                    f[i] += j.dot(force);
+                }
+            }
+            f
+        };
+        let mut span = (winds_at(0.0), winds_at(WIND_SPAN_STEPS as f64 * dt));
+        let f0 = forces_at(&span.0, &rate);
+        let kq = k.mul(&q);
+        let mut acc = solve(
+            &lm,
+            &f0.iter().zip(&kq).map(|(f, s)| f - s).collect::<Vec<_>>(),
+        );
+        let steps = (duration_s / dt).ceil() as usize;
+        let mut record = SwayRecord {
+            dt,
+            q: vec![q.clone()],
+            rate: vec![rate.clone()],
+        };
+        let mut winds = span.0.clone();
+        for n in 1..=steps {
+            let within = n % WIND_SPAN_STEPS;
+            if within == 0 {
+                let next = winds_at((n + WIND_SPAN_STEPS) as f64 * dt);
+                span = (std::mem::take(&mut span.1), next);
+            }
+            let s = within as f64 / WIND_SPAN_STEPS as f64;
+            for (w, (a, b)) in winds.iter_mut().zip(span.0.iter().zip(&span.1)) {
+                *w = a.lerp(*b, s);
+            }
+            let f = forces_at(&winds, &rate);
+            let a0 = 4.0 / (dt * dt);
+            let mass_part: Vec<f64> = (0..q.len())
+                .map(|i| a0 * q[i] + 4.0 / dt * rate[i] + acc[i])
+                .collect();
+            let damp_part: Vec<f64> = (0..q.len()).map(|i| 2.0 / dt * q[i] + rate[i]).collect();
+            let (mm, cc) = (m.mul(&mass_part), c.mul(&damp_part));
+            let rhs: Vec<f64> = (0..q.len()).map(|i| f[i] + mm[i] + cc[i]).collect();
+            let next = solve(&lk, &rhs);
+            let next_rate: Vec<f64> = (0..q.len())
+                .map(|i| 2.0 / dt * (next[i] - q[i]) - rate[i])
+                .collect();
+            acc = (0..q.len())
+                .map(|i| 4.0 / (dt * dt) * (next[i] - q[i]) - 4.0 / dt * rate[i] - acc[i])
+                .collect();
+            q = next;
+            rate = next_rate;
+            record.q.push(q.clone());
+            record.rate.push(rate.clone());
+        }
+        Ok(record)
+    }
+
+    /// Rayleigh damping C = αM + βK with the damping ratio at the first two modes.
+    fn rayleigh(&self, m: &Matrix, k: &Matrix) -> Result<Matrix, SwayError> {
+        let f = self.natural_frequencies_hz()?;
+        let w1 = f[0] * std::f64::consts::TAU;
+        let w2 = f.get(1).map_or(w1, |x| x * std::f64::consts::TAU);
+        // Each plane has the same first mode for a near-vertical stem: take the first mode
+        // above it as the second.
+        let w2 = f
+            .iter()
+            .map(|x| x * std::f64::consts::TAU)
+            .find(|w| *w > 1.5 * w1)
+            .unwrap_or(w2);
+        let z = self.damping_ratio;
+        let beta = 2.0 * z / (w1 + w2);
+        let alpha = beta * w1 * w2;
+        Ok(m.combine(alpha, k, beta))
+    }
+}
+
+/// Stretches of stem per link that carry its mass and drag (midpoints of equal parts).
+pub const STEM_POINTS_PER_LINK: usize = 4;
+
+/// Second moment of area of a solid round stem of radius r, m⁴ (physics-references.md §7:
+/// πd⁴/64).
+pub fn second_moment(radius: f64) -> f64 {
+    std::f64::consts::PI * radius.powi(4) / 4.0
+}
+
+/// The chain of a stem with centres `centres` (n + 1, base first) and radii `radii` (the
+/// frustums' end radii), of modulus `youngs_pa`: each hinge stands for the stem from half the
+/// link below it to half the link above it (the base hinge for the first half link), its
+/// compliance 1/k = ∫ dx/EI(x) over that stretch; the stem's own mass and cross-flow drag on
+/// [`STEM_POINTS_PER_LINK`] points per link.
+pub fn stem_chain(centres: &[DVec3], radii: &[f64], youngs_pa: f64) -> Chain {
+    let n = centres.len() - 1;
+    let samples = 16;
+    // ∫ dx / EI over a fraction [s0, s1] of link j.
+    let compliance = |j: usize, s0: f64, s1: f64| -> f64 {
+        let length = (centres[j + 1] - centres[j]).length();
+        (0..samples)
+            .map(|k| {
+                let s = s0 + (s1 - s0) * (k as f64 + 0.5) / samples as f64;
+                let r = radii[j] + (radii[j + 1] - radii[j]) * s;
+                (s1 - s0) * length / samples as f64 / (youngs_pa * second_moment(r))
+            })
+            .sum()
+    };
+    let stiffness = (0..n)
+        .map(|h| {
+            let below = if h > 0 {
+                compliance(h - 1, 0.5, 1.0)
+            } else {
+                0.0
+            };
+            1.0 / (below + compliance(h, 0.0, 0.5))
+        })
+        .collect();
+    let mut loads = Vec::new();
+    for j in 0..n {
+        let (a, b) = (centres[j], centres[j + 1]);
+        let length = (b - a).length();
+        for k in 0..STEM_POINTS_PER_LINK {
+            let s = (k as f64 + 0.5) / STEM_POINTS_PER_LINK as f64;
+            let r = radii[j] + (radii[j + 1] - radii[j]) * s;
+            let piece = length / STEM_POINTS_PER_LINK as f64;
+            loads.push(Load {
+                link: j,
+                point: a.lerp(b, s),
+                mass: STEM_DENSITY_KG_M3 * std::f64::consts::PI * r * r * piece,
+                drag: Drag::Cylinder {
+                    axis: (b - a).normalize(),
+                    frontal_area: 2.0 * r * piece,
+                },
+            });
+        }
+    }
+    Chain {
+        joints: centres.to_vec(),
+        stiffness,
+        loads,
+        damping_ratio: STEM_DAMPING_RATIO,
+        gravity: GRAVITY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A straight vertical rod of five links, radius r, with a tip mass.
+    fn rod(length: f64, radius: f64, tip_mass: f64) -> Chain {
+        let centres: Vec<DVec3> = (0..=5)
+            .map(|k| DVec3::Y * length * k as f64 / 5.0)
+            .collect();
+        let mut chain = stem_chain(&centres, &[radius; 6], STEM_YOUNGS_MODULUS_PA);
+        if tip_mass > 0.0 {
+            chain.loads.push(Load {
+                link: 4,
+                point: centres[5],
+                mass: tip_mass,
+                drag: Drag::Bluff { area: 0.0 },
+            });
+        }
+        chain
+    }
+
+    /// EI of the test rod.
+    fn ei(radius: f64) -> f64 {
+        STEM_YOUNGS_MODULUS_PA * second_moment(radius)
+    }
+
+    #[test]
+    fn a_tip_load_bends_the_rod_as_the_cantilever_formula_says() {
+        let (length, radius, force) = (0.6, 0.004, 0.05);
+        let mut chain = rod(length, radius, 0.0);
+        chain.gravity = 0.0;
+        chain.loads.push(Load {
+            link: 4,
+            point: DVec3::Y * length,
+            mass: 0.0,
+            drag: Drag::Bluff { area: 0.0 },
+        });
+        let mut forces = vec![DVec3::ZERO; chain.loads.len()];
+        *forces.last_mut().unwrap() = DVec3::X * force;
+        let q = chain.static_response(&forces).unwrap();
+        let tip = chain.displacement(4, DVec3::Y * length, &q).x;
+        // δ = PL³/(3EI) (physics-references.md §7).
+        let beam = force * length.powi(3) / (3.0 * ei(radius));
+        eprintln!("tip deflection {tip:.6} m, beam formula {beam:.6} m");
+        assert!((tip / beam - 1.0).abs() < 0.05, "{tip} vs {beam}");
+    }
+
+    #[test]
+    fn the_first_natural_frequency_is_the_cantilevers() {
+        let (length, radius) = (0.6, 0.004);
+        let mut chain = rod(length, radius, 0.0);
+        chain.gravity = 0.0;
+        let f1 = chain.natural_frequencies_hz().unwrap()[0];
+        let per_length = STEM_DENSITY_KG_M3 * std::f64::consts::PI * radius * radius;
+        // f1 = (1.875²/2π) √(EI/(m'L⁴)).
+        let beam = 1.875f64.powi(2) / std::f64::consts::TAU
+            * (ei(radius) / (per_length * length.powi(4))).sqrt();
+        eprintln!("f1 {f1:.4} Hz, beam {beam:.4} Hz");
+        assert!((f1 / beam - 1.0).abs() < 0.05, "{f1} vs {beam}");
+        // With a tip mass: f ≈ (1/2π) √(3EI/((M + 0.236 m'L) L³)) (Rayleigh).
+        let tip = 0.02;
+        let mut chain = rod(length, radius, tip);
+        chain.gravity = 0.0;
+        let f1 = chain.natural_frequencies_hz().unwrap()[0];
+        let rayleigh = (3.0 * ei(radius) / ((tip + 0.236 * per_length * length) * length.powi(3)))
+            .sqrt()
+            / std::f64::consts::TAU;
+        eprintln!("with tip mass: f1 {f1:.4} Hz, Rayleigh {rayleigh:.4} Hz");
+        assert!((f1 / rayleigh - 1.0).abs() < 0.05, "{f1} vs {rayleigh}");
+    }
+
+    #[test]
+    fn gravity_softens_a_top_heavy_stem_towards_buckling() {
+        // A tip weight P lowers the tip-mass frequency by about √(1 − P/P_cr), P_cr = π²EI/(4L²)
+        // (physics-references.md §7); past P_cr the chain refuses to sway.
+        let (length, radius) = (0.6, 0.004);
+        let p_cr = std::f64::consts::PI.powi(2) * ei(radius) / (4.0 * length * length);
+        let tip = 0.5 * p_cr / GRAVITY;
+        let mut chain = rod(length, radius, tip);
+        // A stem a thousandth as heavy: the tip weight alone loads it.
+        for load in chain.loads.iter_mut().filter(|l| l.mass < tip) {
+            load.mass *= 1e-3;
+        }
+        let with = chain.natural_frequencies_hz().unwrap()[0];
+        chain.gravity = 0.0;
+        let without = chain.natural_frequencies_hz().unwrap()[0];
+        let ratio = with / without;
+        eprintln!(
+            "frequency ratio at half the buckling load {ratio:.4} (≈ {:.4})",
+            0.5f64.sqrt()
+        );
+        assert!((ratio / 0.5f64.sqrt() - 1.0).abs() < 0.05, "{ratio}");
+        chain.gravity = GRAVITY * 2.5;
+        assert_eq!(chain.natural_frequencies_hz(), Err(SwayError::Buckles));
+    }
+
+    #[test]
+    fn eigenvalues_of_a_known_matrix() {
+        let m = Matrix {
+            n: 2,
+            a: vec![2.0, 1.0, 1.0, 2.0],
+        };
+        let v = symmetric_eigenvalues(&m);
+        assert!(
+            (v[0] - 1.0).abs() < 1e-12 && (v[1] - 3.0).abs() < 1e-12,
+            "{v:?}"
+        );
+    }
+}

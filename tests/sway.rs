@@ -1,0 +1,270 @@
+//! The plant's sway as written (issue 12): sampled back from the built files, the stem top's
+//! displacement in each wind, nothing below the ground, and the parts staying on the stem.
+
+mod common;
+
+use common::{built, table_path, SPECIES};
+use florigen::animation::sway::plant_chain;
+use florigen::geometry::bezier::Resolution;
+use florigen::geometry::plant;
+use florigen::gltf_reader::{self, Asset, Pose};
+use florigen::physics::sway::air_force;
+use florigen::physics::wind::{
+    log_profile, GRASS_ROUGHNESS_M, SIGMA_OVER_FRICTION_VELOCITY, VON_KARMAN,
+};
+use florigen::physics::Beaufort;
+use florigen::species::SpeciesTable;
+use glam::{DVec3, Vec3};
+
+fn table(name: &str) -> SpeciesTable {
+    florigen::species::load(&table_path(name)).expect("bundled table loads")
+}
+
+fn asset(name: &str) -> Asset {
+    gltf_reader::load(&built().join(format!("{name}.glb"))).expect("built file reads")
+}
+
+/// World position of the stem's top centre at time t of a clip: the top joint's frame applied
+/// to the top centre's rest position.
+fn stem_top(asset: &Asset, clip: &str, t: f32, top_rest: Vec3, joints: usize) -> Vec3 {
+    let pose = Pose::at(asset, asset.clip(clip), t);
+    let world = pose.world(asset);
+    let j = asset
+        .node(&format!("stem.joint.{}", joints - 1))
+        .expect("top joint");
+    let rest = Pose::rest(asset).world(asset)[j];
+    (world[j] * rest.inverse()).transform_point3(top_rest)
+}
+
+/// The largest horizontal displacement of the stem's top from its rest over a clip, m.
+fn top_sway(name: &str, clip: &str) -> f32 {
+    let asset = asset(name);
+    let geometry = plant::grow(&table(name), Resolution::default());
+    let centres = &geometry.stem_axis.centres;
+    let top = centres.last().unwrap().as_vec3();
+    let duration = asset.clip(clip).expect("clip").duration();
+    let steps = (duration / 0.05) as usize;
+    (0..=steps)
+        .map(|k| {
+            let p = stem_top(&asset, clip, k as f32 * 0.05, top, centres.len() - 1);
+            Vec3::new(p.x - top.x, 0.0, p.z - top.z).length()
+        })
+        .fold(0.0, f32::max)
+}
+
+/// The swaying species (a staked stem stands still).
+fn swaying() -> Vec<&'static str> {
+    SPECIES
+        .into_iter()
+        .filter(|name| !table(name).stem.staked)
+        .collect()
+}
+
+/// The stem's top displaced by the steady drag of a wind of `speed_at_10m` plus `gusts`
+/// standard deviations of its along-wind turbulence at every load, m (the library's chain).
+fn static_top_deflection(name: &str, speed_at_10m: f64, gusts: f64) -> f64 {
+    let t = table(name);
+    let geometry = plant::grow(&t, Resolution::default());
+    let (chain, _) = plant_chain(&t, &geometry);
+    let z0 = GRASS_ROUGHNESS_M;
+    let u_star = VON_KARMAN * speed_at_10m / (10.0 / z0).ln();
+    let forces: Vec<DVec3> = chain
+        .loads
+        .iter()
+        .map(|l| {
+            let u = log_profile(speed_at_10m, l.point.y, z0)
+                + gusts * SIGMA_OVER_FRICTION_VELOCITY[0] * u_star;
+            air_force(&l.drag, DVec3::X * u, DVec3::ZERO)
+        })
+        .collect();
+    let q = chain.static_response(&forces).expect("the stem stands");
+    let n = chain.joints.len() - 1;
+    chain.displacement(n - 1, chain.joints[n], &q).length()
+}
+
+#[test]
+fn calm_stays_near_still_and_strong_sways_more_than_breeze() {
+    for name in swaying() {
+        let [calm, breeze, strong] =
+            ["fall_calm", "fall_breeze", "fall_strong"].map(|clip| top_sway(name, clip) as f64);
+        // A linear oscillator under a load that never exceeds F moves at most twice its static
+        // deflection under F (a suddenly applied step, undamped); the calm's load never exceeds
+        // its mean wind plus four standard deviations of the gusts at any load (a 4σ peak of a
+        // Gaussian field), and the keys may err by the 1 mm of their reduction.
+        let bound = 2.0 * static_top_deflection(name, Beaufort::Calm.speed_at_10m(), 4.0) + 1e-3;
+        eprintln!(
+            "{name}: stem top sways up to {:.1} mm (calm, bound {:.1} mm), {:.1} mm (breeze), {:.1} mm (strong)",
+            calm * 1e3,
+            bound * 1e3,
+            breeze * 1e3,
+            strong * 1e3
+        );
+        assert!(calm <= bound, "{name}: calm sway {calm} m over {bound} m");
+        assert!(breeze > calm, "{name}: breeze {breeze} m, calm {calm} m");
+        assert!(
+            strong > breeze,
+            "{name}: strong {strong} m, breeze {breeze} m"
+        );
+    }
+}
+
+/// World positions of the drawn stem axis at a pose: every joint and the top.
+fn drawn_axis(asset: &Asset, world: &[glam::Mat4], centres: &[DVec3]) -> Vec<Vec3> {
+    let rest = Pose::rest(asset).world(asset);
+    let n = centres.len() - 1;
+    (0..=n)
+        .map(|k| {
+            let j = asset
+                .node(&format!("stem.joint.{}", k.min(n - 1)))
+                .expect("joint");
+            (world[j] * rest[j].inverse()).transform_point3(centres[k].as_vec3())
+        })
+        .collect()
+}
+
+/// The index of the stem joint node i hangs under, if it does.
+fn parent_joint(asset: &Asset, i: usize) -> Option<usize> {
+    let parent = (0..asset.nodes.len()).find(|&p| asset.nodes[p].children.contains(&i))?;
+    asset.nodes[parent]
+        .name
+        .strip_prefix("stem.joint.")
+        .map(|j| j.parse().expect("joint index"))
+}
+
+fn joint_of(asset: &Asset, i: usize) -> usize {
+    parent_joint(asset, i).expect("hangs under a joint")
+}
+
+/// Distance from p to the polyline.
+fn to_polyline(line: &[Vec3], p: Vec3) -> f32 {
+    line.windows(2)
+        .map(|w| {
+            let ab = w[1] - w[0];
+            let s = ((p - w[0]).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+            (p - (w[0] + ab * s)).length()
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+#[test]
+fn leaves_flowers_and_the_skinned_stem_stay_on_the_drawn_stem() {
+    for name in swaying() {
+        let asset = asset(name);
+        let geometry = plant::grow(&table(name), Resolution::default());
+        let centres = &geometry.stem_axis.centres;
+        let stem = asset.node("stem").expect("stem node");
+        let riders: Vec<usize> = (0..asset.nodes.len())
+            .filter(|&i| {
+                let n = &asset.nodes[i].name;
+                let part = (n.starts_with("leaf.") && n.matches('.').count() == 1)
+                    || n == "flower"
+                    || (n.starts_with("flower.") && n.matches('.').count() == 1);
+                // A rosette's leaves stand on the ground beside the stem.
+                part && parent_joint(&asset, i).is_some()
+            })
+            .collect();
+        let measure = |t: Option<f32>| {
+            let pose = match t {
+                Some(t) => Pose::at(&asset, asset.clip("fall_strong"), t),
+                None => Pose::rest(&asset),
+            };
+            let world = pose.world(&asset);
+            let axis = drawn_axis(&asset, &world, centres);
+            // Each part against the frustum of the joint it hangs under.
+            let parts: Vec<f32> = riders
+                .iter()
+                .map(|&i| {
+                    let j = joint_of(&asset, i);
+                    to_polyline(&axis[j..j + 2], world[i].transform_point3(Vec3::ZERO))
+                })
+                .collect();
+            let skin: Vec<f32> = pose.vertices(&asset, &world, stem)[0]
+                .0
+                .iter()
+                .map(|&p| to_polyline(&axis, p))
+                .collect();
+            (parts, skin)
+        };
+        let (rest_parts, rest_skin) = measure(None);
+        let duration = asset.clip("fall_strong").unwrap().duration();
+        let (mut parts_off, mut skin_off, mut kink) = (0.0f32, 0.0f32, 0.0f32);
+        for k in 0..=((duration / 0.25) as usize) {
+            let t = k as f32 * 0.25;
+            let pose = Pose::at(&asset, asset.clip("fall_strong"), t);
+            for j in 1..centres.len() - 1 {
+                let i = asset.node(&format!("stem.joint.{j}")).unwrap();
+                let (_, r, _) = pose.local(i).to_scale_rotation_translation();
+                kink = kink.max(r.angle_between(glam::Quat::IDENTITY));
+            }
+            let (parts, skin) = measure(Some(t));
+            for (a, b) in parts.iter().zip(&rest_parts) {
+                parts_off = parts_off.max((a - b).abs());
+            }
+            for (a, b) in skin.iter().zip(&rest_skin) {
+                skin_off = skin_off.max((a - b).abs());
+            }
+        }
+        let radius = geometry.stem_axis.radii.iter().copied().fold(0.0, f64::max) as f32;
+        eprintln!(
+            "{name}: parts move off the drawn axis by {:.3} mm, stem vertices by {:.3} mm (radius {:.1} mm)",
+            parts_off * 1e3,
+            skin_off * 1e3,
+            radius * 1e3
+        );
+        // A part rides rigidly on its frustum: only f32 rounding moves it off the axis.
+        assert!(
+            parts_off < 1e-4,
+            "{name}: a part leaves the stem by {parts_off} m"
+        );
+        // A ring where two frustums meet turns half with each: a vertex of it moves off its
+        // place around the axis by at most r·sin(Δφ/2) for a kink Δφ between the frustums.
+        let bound = radius * (0.5 * kink).sin() + 1e-5;
+        eprintln!(
+            "{name}: largest kink {kink:.3} rad, bound {:.3} mm",
+            bound * 1e3
+        );
+        assert!(
+            skin_off <= bound,
+            "{name}: stem vertices move by {skin_off} m"
+        );
+    }
+}
+
+#[test]
+fn nothing_of_the_swaying_plant_goes_below_the_ground() {
+    for name in swaying() {
+        let asset = asset(name);
+        for clip in ["fall_calm", "fall_breeze", "fall_strong", "lifecycle"] {
+            let data = asset.clip(clip).expect("clip");
+            let steps = (data.duration() / 0.1) as usize;
+            let mut lowest = (f32::INFINITY, String::new(), 0.0);
+            for k in 0..=steps {
+                let t = k as f32 * 0.1;
+                for (node, y) in common::lowest_vertices(&asset, Some(data), t, |_| true) {
+                    if y < lowest.0 {
+                        lowest = (y, node, t);
+                    }
+                }
+            }
+            assert!(
+                lowest.0 >= -1e-4,
+                "{name} {clip}: {} reaches {} m at {} s",
+                lowest.1,
+                lowest.0,
+                lowest.2
+            );
+        }
+    }
+}
+
+#[test]
+fn every_wind_clip_and_the_lifecycle_sway_the_stem() {
+    for name in swaying() {
+        for clip in ["fall_breeze", "fall_strong", "lifecycle"] {
+            assert!(
+                top_sway(name, clip) > 1e-3,
+                "{name} {clip}: the stem stands still"
+            );
+        }
+    }
+}
