@@ -212,6 +212,10 @@ pub fn compose(
             "generator": concat!("florigen ", env!("CARGO_PKG_VERSION")),
         }),
     };
+    if table.ground == crate::species::Ground::Water {
+        // So that a client (our previews) draws the plane y = 0 as water; soil says nothing.
+        scene.extras["ground"] = serde_json::json!("water");
+    }
     let seed = table.seed;
 
     let stem_texture = scene.add_texture(
@@ -546,9 +550,8 @@ impl Scene {
                             scale: if k == 0 { 1.0 } else { 0.0 },
                         });
                         variant.mesh = Some(mesh);
+                        // No extras: the stage is the last part of the name already.
                         variant.weights = vec![0.0; targets.len()];
-                        variant.extras =
-                            Some(serde_json::json!({ "season": crate::leaves::STAGES[k].name }));
                         self.push_node(variant)
                     })
                     .collect();

@@ -13,9 +13,10 @@ const MOTION_TOLERANCE_M: f64 = 1e-3;
 /// Two plants: the smallest and the one with the most animation.
 const COMPRESSED: [&str; 2] = ["tulip", "lotus"];
 
-fn build(dir: &Path, compress: bool) {
+/// Builds `species` into `dir`, with `--compress` or without.
+fn build(dir: &Path, species: &[&str], compress: bool) {
     let mut cmd = florigen();
-    cmd.arg("build").args(COMPRESSED).arg("-o").arg(dir);
+    cmd.arg("build").args(species).arg("-o").arg(dir);
     if compress {
         cmd.arg("--compress");
     }
@@ -78,8 +79,8 @@ fn largest_difference(a: &Value, b: &Value) -> (f64, usize) {
 #[test]
 fn compressed_files_declare_their_extensions_pass_the_validator_and_play_the_same_motion() {
     let (plain, packed) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    build(plain.path(), false);
-    build(packed.path(), true);
+    build(plain.path(), &COMPRESSED, false);
+    build(packed.path(), &COMPRESSED, true);
     let files = |dir: &Path| -> Vec<PathBuf> {
         COMPRESSED
             .iter()
@@ -160,6 +161,55 @@ fn compressed_files_declare_their_extensions_pass_the_validator_and_play_the_sam
         eprintln!(
             "{name}: largest difference {:.4} mm over {compared} points",
             worst * 1e3
+        );
+    }
+}
+
+/// glTF-Transform's CLI, pinned in tools/gltf-transform (installed by scripts/setup.sh).
+fn gltf_transform() -> PathBuf {
+    repo().join("tools/gltf-transform/node_modules/@gltf-transform/cli/bin/cli.js")
+}
+
+#[test]
+fn every_compressed_plant_is_no_larger_than_gltf_transform_optimize_of_its_default_file() {
+    let cli = gltf_transform();
+    assert!(
+        cli.exists(),
+        "{} missing: run scripts/setup.sh",
+        cli.display()
+    );
+    let (plain, packed, theirs) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    build(plain.path(), SPECIES.names(), false);
+    build(packed.path(), SPECIES.names(), true);
+    for name in SPECIES {
+        let file = format!("{name}.glb");
+        let reference = theirs.path().join(&file);
+        let out = Command::new("node")
+            .arg(&cli)
+            .arg("optimize")
+            .arg(plain.path().join(&file))
+            .arg(&reference)
+            .args(["--compress", "meshopt", "--texture-compress", "webp"])
+            .output()
+            .expect("run node");
+        assert!(
+            out.status.success(),
+            "gltf-transform on {name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let size = |p: PathBuf| std::fs::metadata(p).unwrap().len();
+        let (ours, reference) = (size(packed.path().join(&file)), size(reference));
+        eprintln!(
+            "{name}: --compress {ours} B, glTF-Transform optimize {reference} B ({:.3}x)",
+            ours as f64 / reference as f64
+        );
+        assert!(
+            ours <= reference,
+            "{name}: --compress {ours} B is larger than glTF-Transform's {reference} B"
         );
     }
 }

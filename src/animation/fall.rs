@@ -11,16 +11,22 @@
 //! `physics::contact`). One seeded turbulent wind field is shared by all petals of one clip. A petal
 //! not at rest on the ground within [`FallSettings::flight_cap_s`] is an error, never a petal
 //! frozen in the air.
+//!
+//! On water (the table's `ground: water`) a petal is never at rest: "done" is settled afloat,
+//! at rest relative to the drifting surface for the rest criteria's `hold_s`. From then on it
+//! lies as it landed and drifts with the surface at a constant velocity ([`PetalFall::drift`]),
+//! which the clips carry on to their end ([`carry_drift`]); floating petals do not raise the
+//! ground, so they neither pile up nor push each other (two that meet overlap).
 
 use super::keyframes::{reduce_with_clearance_at, same_hemisphere, Tolerance};
 use super::sway::{self, PlantSwayError, Sway};
 use super::{Clip, Interpolation, Track, TrackValues};
 use crate::geometry::plant::{FlowerGeometry, Placement, PlantGeometry};
-use crate::physics::contact::{Capsule, HeightField, Obstacles, Touching};
+use crate::physics::contact::{Capsule, HeightField, Obstacles, Touching, WATER_LEEWAY};
 use crate::physics::shell::{Part, ProxyResolutions};
 use crate::physics::step::{step, StepParams};
 use crate::physics::{aero, AeroModel, Beaufort, BodyState, Inertia, RigidShell, Wind, GRAVITY};
-use crate::species::{AeroChoice, Shedding, SpeciesTable};
+use crate::species::{AeroChoice, Ground, Shedding, SpeciesTable};
 use glam::{DQuat, DVec3, Quat, Vec3};
 use std::time::Instant;
 
@@ -109,12 +115,14 @@ pub enum FallError {
         source: PlantSwayError,
     },
     #[error(
-        "{node} in {clip} did not come to rest on the ground within {cap_s} s of its release: \
+        "{node} in {clip} did not come to rest {on} within {cap_s} s of its release: \
          it was {height_m:.2} m up{where_}"
     )]
     NotAtRest {
         node: String,
         clip: String,
+        /// "on the ground", or "afloat on the water".
+        on: &'static str,
         cap_s: f64,
         height_m: f64,
         /// ", caught on the stem" or "".
@@ -154,6 +162,9 @@ pub struct PetalFall {
     pub flower_rest: Placement,
     /// Farthest a vertex lies from the node's origin, m (for the held keys' tolerance).
     pub reach_m: f64,
+    /// Velocity it drifts at once settled (`rest_s`), plant frame, m/s: the water surface's
+    /// drift, held to the clip's end; zero on soil.
+    pub drift: DVec3,
 }
 
 /// All petals in one wind.
@@ -202,8 +213,14 @@ pub fn flower_release_times(table: &SpeciesTable, k: usize) -> Vec<Vec<f64>> {
     })
 }
 
-/// Capsules around the stem's segments, the branches and pedicels, and every receptacle.
-fn obstacles(table: &SpeciesTable, plant: &PlantGeometry) -> (Obstacles, Vec<Option<usize>>) {
+/// Capsules around the stem's segments, the branches and pedicels, and every receptacle (with
+/// the link of the stem each rides on); the ground, soil or (for `ground: water`) a surface
+/// drifting in `wind`.
+fn obstacles(
+    table: &SpeciesTable,
+    plant: &PlantGeometry,
+    wind: &Wind,
+) -> (Obstacles, Vec<Option<usize>>) {
     let anchors = sway::anchors(table, plant);
     let chain = |axis: &crate::geometry::stem::StemAxis, place: &dyn Fn(DVec3) -> DVec3| {
         (0..axis.centres.len() - 1)
@@ -237,17 +254,28 @@ fn obstacles(table: &SpeciesTable, plant: &PlantGeometry) -> (Obstacles, Vec<Opt
             radius: 0.5 * r,
         });
     }
+    let ground_drift = match table.ground {
+        Ground::Soil => DVec3::ZERO,
+        Ground::Water => water_drift(wind),
+    };
     let obstacles = Obstacles {
         ground: HeightField::default(),
         has_ground: true,
+        ground_drift,
         capsules,
     };
     (obstacles, links)
 }
 
+/// The water surface's drift in a wind, m/s: [`WATER_LEEWAY`] × the mean wind at 10 m, along it.
+pub fn water_drift(wind: &Wind) -> DVec3 {
+    wind.direction * (WATER_LEEWAY * wind.speed_at_10m)
+}
+
 /// What every petal of one fall shares.
 struct FallWorld<'a> {
     params: StepParams,
+    ground: Ground,
     wind: Wind,
     obstacles: Obstacles,
     /// The link of the stem each capsule of `obstacles` rides on (None: on the ground).
@@ -332,14 +360,16 @@ fn fall_in(
 ) -> Result<FallResult, FallError> {
     let mut params = settings.step;
     params.aero = aero_model(table);
-    let (obstacles, capsule_links) = obstacles(table, plant);
+    // The turbulence has the surface layer's scales at the flower's height (the sway's field).
+    let wind = sway::petal_wind(wind_kind, table, plant);
+    let (obstacles, capsule_links) = obstacles(table, plant, &wind);
     let mut world = FallWorld {
         params,
-        // The turbulence has the surface layer's scales at the flower's height.
-        wind: sway::petal_wind(wind_kind, table, plant),
+        ground: table.ground,
         obstacles,
         capsule_links,
         sway,
+        wind,
         settings,
         clip: clip_name(wind_kind),
     };
@@ -597,8 +627,25 @@ fn release_by_load(table: &SpeciesTable, body: &ShedBody, world: &FallWorld) -> 
     let centre =
         body.flower.apply(body.placement.translation) + rotation * body.shell.centre_of_mass;
     let samples = (scheduled / step).floor() as usize;
+    // No air can load the body more than this (its highest facet bounds the wind over it):
+    // while the attachment holds more, the sample needs no evaluation (in calm air, none do).
+    let top = centre.y
+        + body
+            .shell
+            .facets
+            .iter()
+            .map(|f| f.centroid.length())
+            .fold(0.0, f64::max);
+    let most = aero::rest_load_bound(
+        &world.params.aero,
+        &body.shell,
+        world.wind.speed_bound_below(top),
+    );
     for k in 0..samples {
         let t = k as f64 * step;
+        if most < strength * (1.0 - t / scheduled) {
+            continue;
+        }
         let column = world.wind.column_at(centre, t);
         let load = aero::air_load(
             &world.params.aero,
@@ -635,11 +682,15 @@ impl FlightRecord {
     }
 }
 
-/// Watches a petal's contacts and says when it is at rest on the ground.
+/// Watches a petal's contacts and says when it is at rest on the ground (relative to its
+/// surface: afloat, drifting with the water).
 #[derive(Default)]
 struct RestWatch {
-    /// Start of the current judging window and the state then.
-    window: Option<(f64, BodyState)>,
+    /// The ground's drift, m/s (zero on soil).
+    drift: DVec3,
+    /// The states since the petal came onto the ground (time, position, orientation), from
+    /// the latest one at least a judging window old: the window slides with every step.
+    recent: std::collections::VecDeque<(f64, DVec3, DQuat)>,
     touching_since: Option<f64>,
     last_ground_touch: Option<f64>,
 }
@@ -651,24 +702,29 @@ impl RestWatch {
             .is_some_and(|last| t - last < rest.contact_gap_s)
     }
 
-    /// Updates with the state after the step ending at `t`; true once at rest. Only the ground
-    /// holds a petal at rest: one caught on the stem slides off it.
+    /// Updates with the state after the step ending at `t`; true once at rest: once the
+    /// last `hold_s` on the ground (a window ending at any step, not only at multiples of
+    /// `hold_s` from the landing) moved and turned it less than the criteria allow. Only the
+    /// ground holds a petal at rest: one caught on the stem slides off it.
     fn update(&mut self, t: f64, state: &BodyState, ground: bool, rest: &RestCriteria) -> bool {
         if ground {
             self.last_ground_touch = Some(t);
         }
         if !self.on_ground(t, rest) {
-            self.window = None;
+            self.recent.clear();
             self.touching_since = None;
             return false;
         }
         let touch_start = *self.touching_since.get_or_insert(t);
-        let (t0, s0) = *self.window.get_or_insert((t, *state));
+        self.recent
+            .push_back((t, state.position, state.orientation));
+        while self.recent.len() > 1 && t - self.recent[1].0 >= rest.hold_s {
+            self.recent.pop_front();
+        }
+        let (t0, position, orientation) = self.recent[0];
         if t - t0 < rest.hold_s {
             return false;
         }
-        let moved = (state.position - s0.position).length() / (t - t0);
-        let turned = state.orientation.angle_between(s0.orientation) / (t - t0);
         let lain = t - touch_start;
         let allowance = rest
             .creep_allowance
@@ -676,14 +732,17 @@ impl RestWatch {
             .filter(|(after, _)| lain > *after)
             .map(|(_, factor)| *factor)
             .fold(1.0, f64::max);
-        self.window = Some((t, *state));
-        moved < allowance * rest.speed && turned < allowance * rest.spin
+        let moved = (state.position - position - self.drift * (t - t0)).length() / (t - t0);
+        moved < allowance * rest.speed
+            && state.orientation.angle_between(orientation) / (t - t0) < allowance * rest.spin
     }
 }
 
 /// The end of one body's flight.
 struct Flight {
     record: FlightRecord,
+    /// The ground's drift from `rest_s` on, plant frame, m/s (zero on soil).
+    drift: DVec3,
     start: DVec3,
     end: BodyState,
     landed_at: Option<f64>,
@@ -731,14 +790,17 @@ fn fall_one(
     world.obstacles.capsules = all;
     let mut flight = flight?;
     // A body at rest on the ground joins the ground the next ones land on: its top surface,
-    // half a thickness (and the proxy's chord error) above its contact vertices.
+    // half a thickness (and the proxy's chord error) above its contact vertices. One afloat
+    // drifts away: it raises nothing.
     let (end, margin) = (flight.end, shell.contact_margin);
-    world.obstacles.ground.add_points(
-        shell
-            .vertices
-            .iter()
-            .map(|v| end.position + end.orientation * *v + DVec3::Y * margin),
-    );
+    if world.ground == Ground::Soil {
+        world.obstacles.ground.add_points(
+            shell
+                .vertices
+                .iter()
+                .map(|v| end.position + end.orientation * *v + DVec3::Y * margin),
+        );
+    }
     let frame_at = |t: f64| world.sway.placement(body.link, &body.flower, release_s + t);
     let keys = bake_keys(&mut flight.record, shell, &frame_at, settings.tolerance);
     let attached = attached_keys(body, release_s, table.fall.wilt_s);
@@ -782,6 +844,7 @@ fn member_fall(
         .max(1e-9);
     let end = flight.end.position;
     PetalFall {
+        drift: flight.drift,
         node: m.node.clone(),
         petal: m.petal,
         release_s,
@@ -865,7 +928,11 @@ fn fly(body: &ShedBody, release_s: f64, world: &FallWorld) -> Result<Flight, Fal
     let per_sample = (settings.sample_interval_s / dt).round().max(1.0) as usize;
     let per_contact_sample = (settings.contact_sample_interval_s / dt).round().max(1.0) as usize;
     let steps = (settings.flight_cap_s / dt) as usize;
-    let mut watch = RestWatch::default();
+    let drift = world.obstacles.ground_drift;
+    let mut watch = RestWatch {
+        drift,
+        ..RestWatch::default()
+    };
     let (mut landed_at, mut last_touching) = (None, Touching::default());
     for n in 1..=steps {
         let t = release_s + n as f64 * dt;
@@ -898,6 +965,7 @@ fn fly(body: &ShedBody, release_s: f64, world: &FallWorld) -> Result<Flight, Fal
         if resting {
             return Ok(Flight {
                 record,
+                drift,
                 start,
                 end: state,
                 landed_at,
@@ -905,20 +973,34 @@ fn fly(body: &ShedBody, release_s: f64, world: &FallWorld) -> Result<Flight, Fal
             });
         }
     }
-    Err(FallError::NotAtRest {
+    Err(not_at_rest(body, world, &state, last_touching))
+}
+
+/// The error of a body still not at rest when the flight cap runs out, in `state`.
+fn not_at_rest(
+    body: &ShedBody,
+    world: &FallWorld,
+    state: &BodyState,
+    last_touching: Touching,
+) -> FallError {
+    FallError::NotAtRest {
         node: body
             .members
             .first()
             .map_or_else(String::new, |m| m.node.clone()),
         clip: world.clip.clone(),
-        cap_s: settings.flight_cap_s,
+        on: match world.ground {
+            Ground::Soil => "on the ground",
+            Ground::Water => "afloat on the water",
+        },
+        cap_s: world.settings.flight_cap_s,
         height_m: state.position.y,
         where_: if last_touching.other {
             ", caught on the stem"
         } else {
             ""
         },
-    })
+    }
 }
 
 /// Allowance for rounding when checking interpolated poses against the ground, m.
@@ -1054,48 +1136,26 @@ pub fn oscillation_hz(signal: &[f64], dt: f64) -> f64 {
     crossings as f64 / 2.0 / (dt * (signal.len() - 1) as f64)
 }
 
-/// Stillness at the end of every fall clip, s: the last petal has settled and nothing moves.
+/// Stillness at the end of every fall clip on soil, s: the last petal has settled and nothing
+/// moves (on water the settled petals drift on through it).
 pub const END_HOLD_S: f64 = 0.5;
 
+/// Least time every floating petal is seen drifting after the last one settled afloat, s
+/// (chosen): the calm's 6 mm/s carries a petal 24 mm, several times the 1 mm key tolerance and
+/// plain to see, and a loop of the clip stays short. The bundled lotus's seed head grows for
+/// 4 s after the fall, so its clips are no longer for it.
+pub const DRIFT_TAIL_S: f64 = 4.0;
+
 /// The clip of one wind: per petal, its bloom weights held, and translation and rotation keys
-/// (the attached pose until release, then the reduced simulation, then held to the clip's end,
-/// [`END_HOLD_S`] after the last petal settled). `offset_s` shifts every key (for
-/// `lifecycle`); `with_weights` adds the held full-bloom weights.
+/// (the attached pose until release, then the reduced simulation, then held to the fall's end,
+/// [`END_HOLD_S`] after the last petal settled, or on water carried along its drift to it).
+/// `offset_s` shifts every key (for `lifecycle`); `with_weights` adds the held full-bloom
+/// weights. [`carry_drift`] carries floating petals on to the end of the finished clip.
 pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) -> Clip {
     let end = (offset_s + result.duration() + END_HOLD_S) as f32;
     let mut tracks = Vec::new();
     for petal in &result.petals {
-        let mut times = Vec::new();
-        let mut translations = Vec::new();
-        let mut rotations = Vec::new();
-        if petal.release_s > 0.0 || offset_s > 0.0 {
-            for (at, t, r) in &petal.attached {
-                times.push((offset_s + at) as f32);
-                translations.push(t.as_vec3());
-                rotations.push(r.as_quat().normalize());
-            }
-        }
-        for &k in &petal.keys {
-            let t = (offset_s + petal.release_s + petal.times[k]) as f32;
-            if times.last().is_some_and(|&last| t <= last) {
-                continue;
-            }
-            times.push(t);
-            translations.push(petal.translations[k].as_vec3());
-            rotations.push(petal.rotations[k].as_quat().normalize());
-        }
-        if times.last().is_some_and(|&last| last < end) {
-            let from = *times.last().expect("a key") as f64 - offset_s;
-            let (t, r) = (
-                *translations.last().expect("a key"),
-                *rotations.last().expect("a key"),
-            );
-            for (at, t, r) in held_on_ground(result, petal, (t, r), from, end as f64 - offset_s) {
-                times.push((offset_s + at) as f32);
-                translations.push(t.as_vec3());
-                rotations.push(r.as_quat().normalize());
-            }
-        }
+        let (times, translations, rotations) = petal_keys(result, petal, offset_s, end);
         if with_weights && petal.petal {
             tracks.push(Track {
                 target: petal.node.clone(),
@@ -1127,28 +1187,78 @@ pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) 
     }
 }
 
-/// The keys that hold a petal at rest on the ground, still in the world, from `from_s` to
-/// `end_s` (fall time) while the flower it hangs under in the file sways on: its last pose
-/// carried through the flower's motion, sampled every sway step (a petal metres from a flower
-/// that turns by milliradians in tens of milliseconds moves millimetres between coarser samples)
-/// and reduced to the fall's tolerance at every vertex. Just the end key when the flower stands still.
+/// One petal's key times (s from the clip's start), translations and rotations: the attached
+/// pose, the reduced simulation, then held at rest (or on water drifted) to `end`
+/// ([`held_on_ground`]).
+fn petal_keys(
+    result: &FallResult,
+    petal: &PetalFall,
+    offset_s: f64,
+    end: f32,
+) -> (Vec<f32>, Vec<Vec3>, Vec<Quat>) {
+    let mut times = Vec::new();
+    let mut translations = Vec::new();
+    let mut rotations = Vec::new();
+    if petal.release_s > 0.0 || offset_s > 0.0 {
+        for (at, t, r) in &petal.attached {
+            times.push((offset_s + at) as f32);
+            translations.push(t.as_vec3());
+            rotations.push(r.as_quat().normalize());
+        }
+    }
+    // The last simulated key (fall time, s; pose), from which a settled petal is held.
+    let mut settled = None;
+    for &k in &petal.keys {
+        let t = (offset_s + petal.release_s + petal.times[k]) as f32;
+        if times.last().is_some_and(|&last| t <= last) {
+            continue;
+        }
+        times.push(t);
+        translations.push(petal.translations[k].as_vec3());
+        rotations.push(petal.rotations[k].as_quat().normalize());
+        settled = Some((
+            petal.release_s + petal.times[k],
+            petal.translations[k],
+            petal.rotations[k],
+        ));
+    }
+    if times.last().is_some_and(|&last| last < end) {
+        let from = settled.unwrap_or((
+            *times.last().expect("a key") as f64 - offset_s,
+            translations.last().expect("a key").as_dvec3(),
+            rotations.last().expect("a key").as_dquat(),
+        ));
+        for (at, t, r) in held_on_ground(result, petal, from, end as f64 - offset_s) {
+            times.push((offset_s + at) as f32);
+            translations.push(t.as_vec3());
+            rotations.push(r.as_quat().normalize());
+        }
+    }
+    (times, translations, rotations)
+}
+
+/// The keys that hold a petal at rest on the ground, still in the world (on water, drifting
+/// with the surface), from `from_s` to `end_s` (fall time) while the flower it hangs under in
+/// the file sways on: its pose at `from_s` carried through the flower's motion, sampled every
+/// sway step (a petal metres from a flower that turns by milliradians in tens of milliseconds
+/// moves millimetres between coarser samples) and reduced to the fall's tolerance at every
+/// vertex. Just the end key when the flower stands still.
 fn held_on_ground(
     result: &FallResult,
     petal: &PetalFall,
-    (t, r): (Vec3, Quat),
-    from_s: f64,
+    (from_s, t, r): (f64, DVec3, DQuat),
     end_s: f64,
 ) -> Vec<(f64, DVec3, DQuat)> {
     let sway = &result.sway;
     let frame = |time: f64| sway.placement(petal.link, &petal.flower_rest, time);
-    let (t, r) = (t.as_dvec3(), r.as_dquat());
+    let start = frame(from_s);
     if sway.record.is_none() {
-        return vec![(end_s, t, r)];
+        let drifted = t + start.rotation.inverse() * petal.drift * (end_s - from_s);
+        return vec![(end_s, drifted, r)];
     }
     let tolerance = FallSettings::default().tolerance.translation_m;
     // Held the keys' tolerance above where it came to rest, so that no reduced key can put it
     // below the ground.
-    let start = frame(from_s);
     let world = (start.apply(t) + DVec3::Y * tolerance, start.rotation * r);
     // On the sway's own grid (its keys lie on it: `SWAY_SAMPLE_S` is a whole number of steps),
     // so that every kink of the flower's interpolated motion is a sample.
@@ -1168,7 +1278,8 @@ fn held_on_ground(
         .map(|&time| {
             let f = frame(time);
             let inv = f.rotation.inverse();
-            (inv * (world.0 - f.translation), (inv * world.1).normalize())
+            let at = world.0 + petal.drift * (time - from_s);
+            (inv * (at - f.translation), (inv * world.1).normalize())
         })
         .unzip();
     same_hemisphere(&mut rotations);
@@ -1182,6 +1293,46 @@ fn held_on_ground(
         .skip(1)
         .map(|k| (times[k], translations[k], rotations[k]))
         .collect()
+}
+
+/// Carries every floating petal's drift on to the end of `clip` (a fall clip from [`clip`] with
+/// `offset_s`, and whatever else it plays, such as the seed head's growth or the leaves'
+/// ageing), and at least [`DRIFT_TAIL_S`] past the last petal's settling: one more key on
+/// each drifting petal's translation track, on the line of its drift (in its flower's frame
+/// as the sway leaves it at the fall's end, held from then on), and its rotation held (so the
+/// two tracks keep sharing their key times in the file). A clip of soil petals is left as it
+/// is.
+pub fn carry_drift(clip: &mut Clip, result: &FallResult, offset_s: f64) {
+    if result.petals.iter().all(|p| p.drift == DVec3::ZERO) {
+        return;
+    }
+    let until = clip
+        .duration()
+        .max((offset_s + result.duration() + DRIFT_TAIL_S) as f32);
+    let fall_end = result.duration() + END_HOLD_S;
+    for petal in result.petals.iter().filter(|p| p.drift != DVec3::ZERO) {
+        let flower = result
+            .sway
+            .placement(petal.link, &petal.flower_rest, fall_end);
+        let drift = flower.rotation.inverse() * petal.drift;
+        for track in clip.tracks.iter_mut().filter(|t| t.target == petal.node) {
+            let Some(&last) = track.times.last() else {
+                continue;
+            };
+            if last >= until {
+                continue;
+            }
+            match &mut track.values {
+                TrackValues::Translation(values) => {
+                    let at = values[values.len() - 1].as_dvec3();
+                    values.push((at + drift * (until - last) as f64).as_vec3());
+                }
+                TrackValues::Rotation(values) => values.push(values[values.len() - 1]),
+                _ => continue,
+            }
+            track.times.push(until);
+        }
+    }
 }
 
 /// Summary figures of one fall, for `build --report`.
