@@ -1157,10 +1157,15 @@ fn quantise_i16(x: f32) -> i16 {
     (x.clamp(-1.0, 1.0) * 32767.0).round() as i16
 }
 
-/// A rotation as a client reads it back from the file: the normalized i16 components it is
-/// written as ([`unit_i16_quaternion`]), normalised (what a client's slerp works on).
+/// A rotation as a client reads it back from the file when a track holds `r` (as f32, normalised,
+/// as `Track` values are): the normalized i16 components the writer rounds it to
+/// ([`unit_i16_quaternion`], on the same f32 value), normalised (what a client's slerp works
+/// on). The writer's search for the unit-closest rounding is no projection (rounding its own
+/// output again can step one unit away, 3·10⁻⁵ rad: a tenth of a millimetre on a petal metres
+/// from a swaying joint), so a baked frame keeps `r` for the file and this for itself.
 pub fn as_written(r: glam::DQuat) -> glam::DQuat {
-    let [x, y, z, w] = unit_i16_quaternion(r.as_quat().normalize().to_array()).map(f64::from);
+    let [x, y, z, w] =
+        unit_i16_quaternion(r.as_quat().normalize().normalize().to_array()).map(f64::from);
     glam::DQuat::from_xyzw(x, y, z, w).normalize()
 }
 
@@ -1348,6 +1353,54 @@ mod tests {
     fn json_of(glb: &[u8]) -> serde_json::Value {
         let length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
         serde_json::from_slice(&glb[20..20 + length]).unwrap()
+    }
+
+    #[test]
+    fn as_written_is_what_a_client_reads_for_a_track_value() {
+        // Small rotations (a swaying joint's) and arbitrary ones, each as a track value (f32,
+        // normalised, as `Track`s hold them), written and read back from the file.
+        let mut seed = 0x5eed_u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let rotations: Vec<glam::DQuat> = (0..2000)
+            .map(|k| {
+                let scale = if k % 2 == 0 { 0.01 } else { 1.0 };
+                let axis = glam::DVec3::new(next(), next(), next()).normalize_or(glam::DVec3::Y);
+                glam::DQuat::from_axis_angle(axis, next() * scale * std::f64::consts::PI)
+            })
+            .collect();
+        let mut s = scene();
+        s.clips[0].tracks.push(Track {
+            target: "root".into(),
+            times: (0..rotations.len()).map(|k| k as f32).collect(),
+            values: TrackValues::Rotation(
+                rotations.iter().map(|r| r.as_quat().normalize()).collect(),
+            ),
+            interpolation: Interpolation::Linear,
+        });
+        let glb = to_glb(&s).unwrap();
+        let asset = crate::gltf_reader::from_bytes(&glb, std::path::Path::new("test.glb")).unwrap();
+        let channel = asset
+            .clip("bloom")
+            .unwrap()
+            .channels
+            .iter()
+            .find(|c| c.path == crate::gltf_reader::Path_::Rotation)
+            .unwrap();
+        for (k, r) in rotations.iter().enumerate() {
+            let v = &channel.values[4 * k..4 * k + 4];
+            let read = glam::DQuat::from_xyzw(v[0] as f64, v[1] as f64, v[2] as f64, v[3] as f64)
+                .normalize();
+            let expected = as_written(*r);
+            assert!(
+                expected.abs_diff_eq(read, 1e-7),
+                "{r:?}: as_written {expected:?}, the file {read:?}"
+            );
+        }
     }
 
     #[test]

@@ -311,12 +311,20 @@ fn rebind(
     let skinning = mesh
         .skinning
         .iter()
-        .map(|v| VertexSkin {
-            joints: v.joints.map(|k| {
-                let old = skin.joints[k as usize];
-                tree.new_index[old].expect("checked above") as u16
-            }),
-            weights: v.weights,
+        .map(|v| {
+            let mut joints = [0u16; 4];
+            for (slot, (&k, &w)) in v.joints.iter().zip(&v.weights).enumerate() {
+                // An unused slot stays joint 0 (the validator's ACCESSOR_JOINTS_USED_ZERO_WEIGHT:
+                // a joint named with zero weight), whatever joint 0 is renumbered to.
+                if w > 0.0 {
+                    let old = skin.joints[k as usize];
+                    joints[slot] = tree.new_index[old].expect("checked above") as u16;
+                }
+            }
+            VertexSkin {
+                joints,
+                weights: v.weights,
+            }
         })
         .collect();
     Ok((common.unwrap_or(DMat4::IDENTITY), skinning))

@@ -7,6 +7,11 @@ pub const STEM: &str = "stem";
 /// The flower head at the stem's top.
 pub const FLOWER: &str = "flower";
 
+/// The main stem's base, where it stands in the soil: the root of its joints (the parent of
+/// `stem.joint.0`), never animated, holding the stem's bottom ring still (the stem is clamped
+/// there).
+pub const STEM_BASE: &str = "stem.base";
+
 /// Joint `j` of the main stem's chain (at the base of frustum j, 0 = on the ground): the
 /// skinned stem bends on them and the parts growing from frustum j ride on it.
 pub fn stem_joint(j: usize) -> String {

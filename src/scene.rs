@@ -263,13 +263,15 @@ pub fn compose(
         .filter(|(_, link)| link.is_none())
         .map(|&(n, _)| n)
         .collect();
-    let joints = scene.add_stem_joints(centres, &riders);
+    let (joints, base) = scene.add_stem_joints(centres, &riders);
+    // The skin's joints: the links' (index = link), then the fixed base's.
     stem.skin = Some(scene.skins.len());
     scene.skins.push(Skin {
         name: scene.resource_name("stem"),
-        joints: joints.clone(),
+        joints: [joints.clone(), vec![base]].concat(),
         inverse_bind: centres[..joints.len()]
             .iter()
+            .chain([&centres[0]])
             .map(|c| glam::Mat4::from_translation(-c.as_vec3()))
             .collect(),
     });
@@ -280,7 +282,7 @@ pub fn compose(
         rotation: glam::DQuat::IDENTITY,
         scale: 1.0,
     });
-    root.children = [vec![joints[0]], grounded].concat();
+    root.children = [vec![base], grounded].concat();
     let root_index = scene.push_node(root);
     // A skinned mesh ignores its node's transform: its node is a root of its own, beside the
     // plant's (as the validator wants), and its joints are in the plant's tree.
@@ -290,7 +292,10 @@ pub fn compose(
 
 /// Each stem vertex rides on the joint of its frustum; a ring where two frustums meet (within
 /// its radius of the joint along the axis) half on each, so the joint bends smoothly; caps and
-/// the apex on their frustum's joint. Unused slots are joint 0 with weight 0.
+/// the apex on their frustum's joint; the ring at the ground (and the bottom cap) on the fixed
+/// base (skin joint `links`): the stem is clamped in the soil, where the chain's first hinge
+/// would otherwise swing the ring's downwind side below the ground by r·θ. Unused slots are
+/// joint 0 with weight 0.
 fn stem_skinning(stem: &Surface, centres: &[glam::DVec3]) -> Vec<VertexSkin> {
     let links = centres.len() - 1;
     stem.positions
@@ -307,6 +312,9 @@ fn stem_skinning(stem: &Surface, centres: &[glam::DVec3]) -> Vec<VertexSkin> {
                 joints: [j as u16, 0, 0, 0],
                 weights: [1.0, 0.0, 0.0, 0.0],
             };
+            if k == 0 && ring(0) {
+                return joint(links);
+            }
             let junction = if k > 0 && ring(k) {
                 Some(k)
             } else if k + 1 < links && ring(k + 1) {
@@ -327,13 +335,14 @@ fn stem_skinning(stem: &Surface, centres: &[glam::DVec3]) -> Vec<VertexSkin> {
 
 impl Scene {
     /// The stem's joints `stem.joint.<j>`, a chain from the ground (joint j at the base of
-    /// frustum j, a child of joint j − 1, unturned at rest), each holding the parts that ride on
-    /// its frustum (`riders`: node, link), moved into its frame. Returns the joints, base first.
+    /// frustum j, a child of joint j − 1, unturned at rest; joint 0 a child of the fixed
+    /// `stem.base`), each holding the parts that ride on its frustum (`riders`: node, link),
+    /// moved into its frame. Returns the joints (base first) and `stem.base`.
     fn add_stem_joints(
         &mut self,
         centres: &[glam::DVec3],
         riders: &[(usize, usize)],
-    ) -> Vec<usize> {
+    ) -> (Vec<usize>, usize) {
         let links = centres.len() - 1;
         let mut joints = vec![0; links];
         let mut above: Option<usize> = None;
@@ -347,11 +356,7 @@ impl Scene {
                 self.nodes[n].translation -= centres[j].as_vec3();
             }
             children.extend(above);
-            let parent = if j > 0 {
-                centres[j - 1]
-            } else {
-                glam::DVec3::ZERO
-            };
+            let parent = if j > 0 { centres[j - 1] } else { centres[0] };
             let mut joint = node(&Placement {
                 name: crate::names::stem_joint(j),
                 translation: centres[j] - parent,
@@ -362,7 +367,15 @@ impl Scene {
             joints[j] = self.push_node(joint);
             above = Some(joints[j]);
         }
-        joints
+        let mut base = node(&Placement {
+            name: crate::names::STEM_BASE.into(),
+            translation: centres[0],
+            rotation: glam::DQuat::IDENTITY,
+            scale: 1.0,
+        });
+        base.children = vec![joints[0]];
+        let base = self.push_node(base);
+        (joints, base)
     }
 }
 

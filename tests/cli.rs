@@ -360,9 +360,33 @@ fn whole_plant_fall_sheets_keep_the_plant_large() {
             "1",
         ]);
         let extent = vertical_extent(&img, is_plant);
+        // The frame shows the clip's start, where the stem stands bent by the mean wind (the
+        // sway): the plant is that much shorter than unswayed, whatever the camera does.
+        let asset = florigen::gltf_reader::load(&glb(species)).unwrap();
+        let height = |clip| {
+            let pose = florigen::gltf_reader::Pose::at(&asset, clip, 0.0);
+            let world = pose.world(&asset);
+            let ys: Vec<f32> = (0..asset.nodes.len())
+                .flat_map(|i| pose.vertices(&asset, &world, i))
+                .flat_map(|(positions, _)| positions.into_iter().map(|p| p.y))
+                .collect();
+            let (lo, hi) = ys
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &y| {
+                    (lo.min(y), hi.max(y))
+                });
+            (hi - lo) as f64
+        };
+        let clip = asset.clip("fall_strong").unwrap();
+        let mut unswayed = clip.clone();
+        unswayed
+            .channels
+            .retain(|c| !asset.nodes[c.node].name.starts_with("stem.joint."));
+        let stands = height(Some(clip)) / height(Some(&unswayed));
         assert!(
-            extent > 0.55,
-            "{species}: the plant spans {extent:.2} of the frame's height"
+            extent > 0.55 * stands,
+            "{species}: the plant spans {extent:.2} of the frame's height (standing {stands:.3} \
+             of its unswayed height)"
         );
     }
 }
@@ -446,8 +470,13 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
         serde_json::from_slice(&run(&["inspect", "--json", file.to_str().unwrap()]).stdout)
             .unwrap();
     let roots = json["node_tree"].as_array().unwrap();
-    assert_eq!(roots.len(), 1, "one root");
+    // The plant's tree, and beside it the skinned stem's node (a skinned mesh ignores its
+    // node's transform: the validator wants it a root), whose joints are in the plant's tree.
+    assert_eq!(roots.len(), 2, "the plant and its skinned stem");
     assert_eq!(roots[0]["name"], "orchid");
+    assert_eq!(roots[1]["name"], "stem");
+    assert!(roots[1]["mesh"].is_string());
+    assert_eq!(count(&roots[1]), 1, "the skinned stem's node holds nothing");
     fn find<'a>(node: &'a serde_json::Value, name: &str) -> Option<&'a serde_json::Value> {
         if node["name"] == name {
             return Some(node);
@@ -462,7 +491,21 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
             .as_array()
             .map_or(0, |c| c.iter().map(count).sum())
     }
-    assert_eq!(count(&roots[0]), json["nodes"].as_u64().unwrap() as usize);
+    assert_eq!(
+        count(&roots[0]) + count(&roots[1]),
+        json["nodes"].as_u64().unwrap() as usize
+    );
+    // The stem's joints hang in a chain from its fixed base, under the plant's root.
+    let mut joint = find(&roots[0], florigen::names::STEM_BASE).expect("stem.base in the tree");
+    for j in 0..5 {
+        let name = florigen::names::stem_joint(j);
+        joint = joint["children"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == name.as_str())
+            .unwrap_or_else(|| panic!("{name} hangs under the joint below it"));
+    }
     let table = florigen::species::load(&table_path("orchid")).unwrap();
     let single = table.single_flower();
     let flowers = table.flower_plans().len();

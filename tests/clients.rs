@@ -38,11 +38,24 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let objects = r["objects"].as_object().unwrap();
-        for node in asset.nodes.iter().map(|n| &n.name) {
-            assert!(
-                objects.contains_key(node),
-                "{name}: Blender has no object {node}"
-            );
+        let bones: BTreeSet<&str> = r["bones"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        // A skin's joints (the stem's) are bones of Blender's armature; every other node is an
+        // object.
+        let joints: BTreeSet<usize> = asset.skins.iter().flat_map(|s| s.joints.clone()).collect();
+        for (i, node) in asset.nodes.iter().map(|n| &n.name).enumerate() {
+            if joints.contains(&i) {
+                assert!(bones.contains(node.as_str()), "{name}: Blender has no bone {node}");
+            } else {
+                assert!(
+                    objects.contains_key(node),
+                    "{name}: Blender has no object {node}"
+                );
+            }
         }
         let petals = objects.iter().filter(|(k, _)| names::is_petal(k));
         assert!(petals.clone().count() > 0, "{name}: no petal object");

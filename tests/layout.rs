@@ -164,7 +164,14 @@ fn skinned_files_are_one_skinned_mesh_per_material_with_every_node_a_joint() {
         let prefix = (!single).then_some(0);
         let head = florigen::names::flower_node(single, 0);
         let petal = florigen::names::in_flower(prefix, "petal.0.0");
-        for part in ["stem", &head, &petal, "leaf.0", "leaf.0.autumn"] {
+        // The stem's mesh is merged like any other (its node only held the skinned mesh); its
+        // base and joints stay joints.
+        let (base, top) = (
+            florigen::names::STEM_BASE.to_string(),
+            florigen::names::stem_joint(4),
+        );
+        assert!(asset.node("stem").is_none(), "{name}: the stem's mesh node stays");
+        for part in [&base, &top, &head, &petal, "leaf.0", "leaf.0.autumn"] {
             let Some(node) = asset.node(part) else {
                 assert!(part.starts_with("leaf"), "{name}: no {part}");
                 continue;

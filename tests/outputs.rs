@@ -257,9 +257,12 @@ fn plant_proportions_match_the_tables() {
             .map(|w| w.shapes.bloom.length_m)
             .fold(0.0, f64::max);
         let bloom = asset.clip("bloom").unwrap();
+        // Where each node stands at rest in the plant's frame (a flower hangs under the stem
+        // joint it rides on: its own translation is from that joint).
+        let rest = gltf_reader::Pose::rest(&asset).world(&asset);
         for flower in &plant.flowers {
             let node = asset.node(&flower.frame.name).unwrap();
-            let at = asset.nodes[node].translation.as_dvec3();
+            let at = rest[node].transform_point3(glam::Vec3::ZERO).as_dvec3();
             assert!(
                 (at - flower.frame.translation).length() < 1e-5,
                 "{name}: {} at {at} in the file, {} in the table",

@@ -338,6 +338,9 @@ pub fn simulate(
         let mut result = fall_in(table, plant, wind_kind, settings, &bodies, sway)?;
         let needed = result.duration() + END_HOLD_S;
         if needed <= horizon {
+            // The clips end there: so do the joints' tracks, and the frames held petals are
+            // baked in with them.
+            result.sway.end_at(needed);
             result.wall_s = started.elapsed().as_secs_f64();
             return Ok(result);
         }
@@ -1180,7 +1183,7 @@ pub fn clip(result: &FallResult, name: &str, offset_s: f64, with_weights: bool) 
             interpolation: Interpolation::Linear,
         });
     }
-    tracks.extend(result.sway.tracks(offset_s, end as f64));
+    tracks.extend(result.sway.tracks(offset_s));
     Clip {
         name: name.to_string(),
         tracks,
@@ -1237,6 +1240,13 @@ fn petal_keys(
     (times, translations, rotations)
 }
 
+/// Largest error of any drawn vertex of a petal held at rest under a swaying flower, m: a
+/// tenth of the fall's 1 mm. A still petal is one that moves slower than the rest criteria's
+/// 1 mm/s ([`RestCriteria::speed`]); the held keys' error may swing a vertex by twice the
+/// tolerance between any two instants, so over the 0.2 s a client (or a test) compares it must
+/// stay under 0.1 mm to read as still.
+pub const HELD_TOLERANCE_M: f64 = 1e-4;
+
 /// The keys that hold a petal at rest on the ground, still in the world (on water, drifting
 /// with the surface), from `from_s` to `end_s` (fall time) while the flower it hangs under in
 /// the file sways on: its pose at `from_s` carried through the flower's motion, sampled every
@@ -1256,7 +1266,7 @@ fn held_on_ground(
         let drifted = t + start.rotation.inverse() * petal.drift * (end_s - from_s);
         return vec![(end_s, drifted, r)];
     }
-    let tolerance = FallSettings::default().tolerance.translation_m;
+    let tolerance = HELD_TOLERANCE_M;
     // Held the keys' tolerance above where it came to rest, so that no reduced key can put it
     // below the ground.
     let world = (start.apply(t) + DVec3::Y * tolerance, start.rotation * r);

@@ -221,8 +221,12 @@ pub struct Sway {
     pub wind: Beaufort,
     /// Rest positions of the joints (n) and the stem's top, plant frame.
     pub joints: Vec<DVec3>,
-    /// Per joint, key times (s from the clip's start) and local rotations.
+    /// Per joint, key times (s from the clip's start) and local rotations as a client reads
+    /// them from the file (`gltf_writer::as_written` of `written`): the frames petals are baked
+    /// in.
     pub keys: Vec<(Vec<f64>, Vec<DQuat>)>,
+    /// Per joint, the rotations its track hands the writer (which rounds them to `keys`).
+    pub written: Vec<Vec<DQuat>>,
     pub chain: Chain,
     pub record: Option<SwayRecord>,
 }
@@ -249,6 +253,7 @@ impl Sway {
             wind: wind_kind,
             joints: chain.joints.clone(),
             keys: vec![(vec![0.0], vec![DQuat::IDENTITY]); links],
+            written: vec![vec![DQuat::IDENTITY]; links],
             chain,
             record: None,
         };
@@ -260,7 +265,7 @@ impl Sway {
         let every = (SWAY_SAMPLE_S / record.dt).round().max(1.0) as usize;
         let samples: Vec<usize> = (0..record.q.len()).step_by(every).collect();
         let times: Vec<f64> = samples.iter().map(|&k| k as f64 * record.dt).collect();
-        let keys = (0..links)
+        let (keys, written) = (0..links)
             .map(|j| {
                 let mut local: Vec<DQuat> = samples
                     .iter()
@@ -284,16 +289,17 @@ impl Sway {
                 let kept = reduce(&times, &fixed, &local, tol, |_, _| true);
                 // The frames the petals are baked in are the file's: its rotations are
                 // 16-bit, which a petal metres away would see as a millimetre.
-                (
-                    kept.iter().map(|&k| times[k]).collect(),
-                    kept.iter()
-                        .map(|&k| crate::gltf_writer::as_written(local[k]))
-                        .collect(),
-                )
+                let read = kept
+                    .iter()
+                    .map(|&k| crate::gltf_writer::as_written(local[k]))
+                    .collect();
+                let times = kept.iter().map(|&k| times[k]).collect();
+                ((times, read), kept.iter().map(|&k| local[k]).collect())
             })
-            .collect();
+            .unzip();
         Ok(Sway {
             keys,
+            written,
             record: Some(record),
             ..still(chain)
         })
@@ -356,38 +362,53 @@ impl Sway {
         (v, DVec3::new(rate[2 * j], 0.0, rate[2 * j + 1]))
     }
 
+    /// Ends the written sway at `end_s` (s from the fall clip's start; the clip's end): keys
+    /// after it dropped, and one at it where the sway is interpolated to, rounded as the file
+    /// rounds it. From then on each joint holds its last key, in a client as here, so the
+    /// frames petals are held in to the clip's end are the file's to the end.
+    pub fn end_at(&mut self, end_s: f64) {
+        if self.record.is_none() {
+            return;
+        }
+        for j in 0..self.keys.len() {
+            let at_end = self.local_rotation(j, end_s);
+            let (times, rotations) = &mut self.keys[j];
+            let written = &mut self.written[j];
+            let kept = times.partition_point(|&t| t < end_s);
+            times.truncate(kept);
+            rotations.truncate(kept);
+            written.truncate(kept);
+            times.push(end_s);
+            rotations.push(crate::gltf_writer::as_written(at_end));
+            written.push(at_end);
+        }
+    }
+
     /// The joint tracks of this sway in a clip, shifted by `offset_s` (held at their first key
-    /// before it) and ending at `end_s` (clip time); none for a still stem.
-    pub fn tracks(&self, offset_s: f64, end_s: f64) -> Vec<Track> {
+    /// before it); none for a still stem. Their last key is the end the sway was cut at
+    /// ([`Sway::end_at`]).
+    pub fn tracks(&self, offset_s: f64) -> Vec<Track> {
         if self.record.is_none() {
             return Vec::new();
         }
         self.keys
             .iter()
+            .zip(&self.written)
             .enumerate()
-            .map(|(j, (times, rotations))| {
+            .map(|(j, ((times, _), written))| {
                 let mut t: Vec<f32> = Vec::new();
                 let mut r: Vec<glam::Quat> = Vec::new();
                 if offset_s > 0.0 {
                     t.push(0.0);
-                    r.push(rotations[0].as_quat().normalize());
+                    r.push(written[0].as_quat().normalize());
                 }
-                for (time, rotation) in times.iter().zip(rotations) {
-                    if offset_s + time >= end_s {
-                        break;
-                    }
+                for (time, rotation) in times.iter().zip(written) {
                     let time = (offset_s + time) as f32;
                     if t.last().is_some_and(|&last| time <= last) {
                         continue;
                     }
                     t.push(time);
                     r.push(rotation.as_quat().normalize());
-                }
-                // The clip ends where the sway is interpolated to.
-                if t.last().is_some_and(|&last| (last as f64) < end_s) {
-                    t.push(end_s as f32);
-                    let last = self.local_rotation(j, end_s - offset_s);
-                    r.push(last.as_quat().normalize());
                 }
                 Track {
                     target: crate::names::stem_joint(j),

@@ -42,6 +42,8 @@ def import_one(path):
         "errors": errors,
         "objects": objects,
         "actions": sorted(a.name for a in bpy.data.actions),
+        # Skin joints become bones of an armature, not objects.
+        "bones": sorted(b.name for o in bpy.data.objects if o.type == "ARMATURE" for b in o.data.bones),
         "images": sorted(i.name for i in bpy.data.images),
     }
 

@@ -50,6 +50,12 @@ func _describe(file):
 		out["nodes"].append(node.name)
 		if node is MeshInstance:
 			out["materials"][node.name] = _material(node)
+	# A skin's joints (the stem's) are bones of a Skeleton, not nodes: reported by name, with
+	# the dots dropped as from node names (and the underscore Godot puts before a bone name's
+	# final number: stem.joint.4 is bone "stem.joint_4").
+	for skeleton in _skeletons(spatials):
+		for b in range(skeleton.get_bone_count()):
+			out["nodes"].append(_bone_name(skeleton, b))
 	var clips = []
 	var player = _find_player(scene)
 	if player != null:
@@ -156,18 +162,38 @@ func _nearest(frames, t):
 	return best
 
 
-# World transforms (the scene root sits at the origin) and blend-shape weights at time t.
+func _skeletons(spatials):
+	var found = []
+	for node in spatials:
+		if node is Skeleton:
+			found.append(node)
+	return found
+
+
+func _bone_name(skeleton, b):
+	return skeleton.get_bone_name(b).replace(".", "").replace("_", "")
+
+
+func _flat(g):
+	return [
+		g.origin.x, g.origin.y, g.origin.z,
+		g.basis.x.x, g.basis.x.y, g.basis.x.z,
+		g.basis.y.x, g.basis.y.y, g.basis.y.z,
+		g.basis.z.x, g.basis.z.y, g.basis.z.z,
+	]
+
+
+# World transforms (the scene root sits at the origin; a bone's is its skeleton's times its
+# global pose) and blend-shape weights at time t.
 func _pose(t, spatials):
 	var transforms = {}
 	var weights = {}
+	for skeleton in _skeletons(spatials):
+		for b in range(skeleton.get_bone_count()):
+			var g = skeleton.global_transform * skeleton.get_bone_global_pose(b)
+			transforms[_bone_name(skeleton, b)] = _flat(g)
 	for node in spatials:
-		var g = node.global_transform
-		transforms[node.name] = [
-			g.origin.x, g.origin.y, g.origin.z,
-			g.basis.x.x, g.basis.x.y, g.basis.x.z,
-			g.basis.y.x, g.basis.y.y, g.basis.y.z,
-			g.basis.z.x, g.basis.z.y, g.basis.z.z,
-		]
+		transforms[node.name] = _flat(node.global_transform)
 		if node is MeshInstance and node.mesh != null:
 			var w = []
 			for i in range(node.mesh.get_blend_shape_count()):
