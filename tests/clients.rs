@@ -49,7 +49,10 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
         let joints: BTreeSet<usize> = asset.skins.iter().flat_map(|s| s.joints.clone()).collect();
         for (i, node) in asset.nodes.iter().map(|n| &n.name).enumerate() {
             if joints.contains(&i) {
-                assert!(bones.contains(node.as_str()), "{name}: Blender has no bone {node}");
+                assert!(
+                    bones.contains(node.as_str()),
+                    "{name}: Blender has no bone {node}"
+                );
             } else {
                 assert!(
                     objects.contains_key(node),

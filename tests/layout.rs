@@ -170,7 +170,10 @@ fn skinned_files_are_one_skinned_mesh_per_material_with_every_node_a_joint() {
             florigen::names::STEM_BASE.to_string(),
             florigen::names::stem_joint(4),
         );
-        assert!(asset.node("stem").is_none(), "{name}: the stem's mesh node stays");
+        assert!(
+            asset.node("stem").is_none(),
+            "{name}: the stem's mesh node stays"
+        );
         for part in [&base, &top, &head, &petal, "leaf.0", "leaf.0.autumn"] {
             let Some(node) = asset.node(part) else {
                 assert!(part.starts_with("leaf"), "{name}: no {part}");
