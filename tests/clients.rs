@@ -6,6 +6,7 @@ use common::*;
 use florigen::gltf_reader::{self, Path_, Pose};
 use florigen::names;
 use serde_json::Value;
+use std::collections::BTreeSet;
 use std::process::Command;
 
 fn need(program: &str) {
@@ -95,7 +96,6 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
 /// when several materials need one; none when the result is uniform), so at most two per
 /// material that has the extension and a texture.
 fn blender_imported_the_images(name: &str, asset: &gltf_reader::Asset, reported: &Value) {
-    use std::collections::BTreeSet;
     let blender: BTreeSet<&str> = reported
         .as_array()
         .unwrap()
