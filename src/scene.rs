@@ -791,7 +791,12 @@ mod tests {
         let before = names.len();
         names.dedup();
         assert_eq!(names.len(), before, "node names are unique");
-        assert_eq!(scene.roots.len(), 1);
+        // The plant's tree and, beside it, the skinned stem's node (a skinned mesh ignores its
+        // node's transform), which holds nothing.
+        assert_eq!(scene.roots.len(), 2);
+        let stem = &scene.nodes[scene.roots[1]];
+        assert_eq!(stem.name, crate::names::STEM);
+        assert!(stem.skin.is_some() && stem.children.is_empty());
         assert!(reached(&scene).iter().all(|&k| k == 1), "a tree");
         for name in [crate::names::STEM, crate::names::FLOWER] {
             assert!(scene.node_index(name).is_some(), "{name}");

@@ -281,10 +281,12 @@ fn copy_dir(from: &Path, to: &Path) {
 }
 
 /// Godot drops the dots from node names (`petal.0.0` → `petal00`) and renames a root whose
-/// name clashes with the scene's (the file's) name by appending " 2".
+/// name clashes with the scene's (the file's) name by appending " 2": the plant's root, not the
+/// skinned stem's node beside it (Godot puts that under the Skeleton its joints become, whose
+/// bones check.gd reports by name with dots and underscores dropped: `stemjoint0`).
 fn godot_name(asset: &Asset, i: usize) -> String {
     let name = asset.nodes[i].name.replace('.', "");
-    if asset.roots.contains(&i) {
+    if asset.roots.contains(&i) && asset.nodes[i].skin.is_none() {
         format!("{name} 2")
     } else {
         name

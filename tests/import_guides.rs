@@ -74,7 +74,13 @@ fn blender_script_plays_one_clip_on_the_whole_plant() {
         2 * petals,
         "every petal moves and keeps its shape"
     );
-    assert_eq!(report["blocks"], blocks.len(), "{report}");
+    // A skin's joints (the stem's, which the wind clips turn) are bones of one armature
+    // object in Blender: that object is one data block for all of them.
+    let joints: std::collections::BTreeSet<usize> =
+        asset.skins.iter().flat_map(|s| s.joints.clone()).collect();
+    let on_joints = blocks.iter().filter(|(n, _)| joints.contains(n)).count();
+    assert!(on_joints > 0, "the breeze turns the stem's joints");
+    assert_eq!(report["blocks"], blocks.len() - on_joints + 1, "{report}");
     let fps = report["fps"].as_f64().unwrap() as f32;
     let probe = line("FLORIGEN_PROBE ");
     let mut compared = 0;

@@ -172,12 +172,13 @@ pub fn tracks(leaves: usize, times: &SeasonTimes, offset: f64) -> Vec<Track> {
 
 /// The `seasons` clip of a table. A leafless plant (a magnolia in flower) still has the clip,
 /// so every file has the same clip names, but a glTF animation needs at least one channel: it
-/// then holds the stem's scale at 1 over the season's length, which changes nothing.
+/// then holds the stem's base (`stem.base`: the stem's own node holds a skinned mesh, which TRS
+/// channels do not move) at scale 1 over the season's length, which changes nothing.
 pub fn clip(table: &SpeciesTable) -> Clip {
     let times = SeasonTimes::from_table(table);
     let mut tracks = tracks(table.leaf_count(), &times, 0.0);
     if tracks.is_empty() {
-        tracks.push(still_track(crate::names::STEM, times.senescent));
+        tracks.push(still_track(crate::names::STEM_BASE, times.senescent));
     }
     Clip {
         name: CLIP.into(),

@@ -41,9 +41,13 @@ pub enum Filter {
     Octahedral,
 }
 
-/// Bits per quaternion component through the QUATERNION filter: a rotation error below
-/// 1/2¹¹ per component, ~0.03° (gltfpack's default for rotations is 12 too).
-pub const QUATERNION_BITS: i32 = 12;
+/// Bits per quaternion component through the QUATERNION filter: all 16 of the writer's
+/// normalized i16, so the filter loses nothing. gltfpack's default of 12 (an error below 1/2¹¹
+/// per component, ~0.03°) is fine for a petal's own turn, but every stem joint's rotation
+/// carries the parts above it: through five joints a petal held on the ground metres from its
+/// swaying flower moved by 4.6 mm (the tulip) against the 1 mm the compressed file is held to.
+/// All rotations share one pooled view, so they share its bits.
+pub const QUATERNION_BITS: i32 = 16;
 /// Mantissa bits of translations and scales through the EXPONENTIAL filter: relative to the
 /// largest component of each vector, an error below 2⁻¹⁹: 0.07 mm for a petal blown 35 m
 /// (the lotus in a strong wind), where 16 bits would already err by 1.1 mm.
