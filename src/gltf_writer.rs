@@ -165,9 +165,13 @@ struct Writer {
     options: WriteOptions,
     root: json::Root,
     bin: Vec<u8>,
-    /// Animation data by (component type, components per element): one shared view each,
-    /// placed in `bin` by [`Writer::flush_pools`] once everything is written.
-    pools: BTreeMap<(u32, usize), Pool>,
+    /// Animation data by (component type, components per element, quaternion filter bits):
+    /// one shared view each, placed in `bin` by [`Writer::flush_pools`] once everything is
+    /// written.
+    pools: BTreeMap<(u32, usize, i32), Pool>,
+    /// The quaternion filter bits of the track being written (`--compress`): a skin joint's
+    /// rotations go to a view of their own at [`compress::JOINT_QUATERNION_BITS`].
+    quaternion_bits: i32,
     /// What each bufferView holds, by view index (how it may be compressed).
     roles: Vec<ViewRole>,
     /// Some attribute is quantised (KHR_mesh_quantization).
@@ -205,6 +209,9 @@ struct AccessorKey {
     target: Option<u32>,
     bounds: bool,
     normalized: bool,
+    /// The pool's quaternion bits (animation data only): a joint's rotations are not shared
+    /// with the coarser view.
+    quaternion_bits: i32,
 }
 
 /// The bytes of one shared animation view, and the view.
@@ -378,6 +385,7 @@ impl Writer {
             target: target.map(|t| t as u32),
             bounds,
             normalized,
+            quaternion_bits: self.pool_bits(target.is_none(), component.as_gl_enum(), width),
         };
         if let Some(&index) = self.written.get(&key) {
             return Ok(index);
@@ -431,6 +439,16 @@ impl Writer {
         Ok(index)
     }
 
+    /// The quaternion bits that tell pooled data of this layout apart: only rotations (i16×4)
+    /// are filtered by them.
+    fn pool_bits(&self, pooled: bool, component: u32, width: usize) -> i32 {
+        if pooled && (component, width) == (5122, 4) {
+            self.quaternion_bits
+        } else {
+            0
+        }
+    }
+
     /// Appends animation data to the shared view of its kind; returns the view and offset.
     fn pooled(
         &mut self,
@@ -438,13 +456,14 @@ impl Writer {
         width: usize,
         bytes: &[u8],
     ) -> (json::Index<json::buffer::View>, Option<USize64>) {
-        let pool = match self.pools.get_mut(&(component, width)) {
+        let pool_key = (component, width, self.pool_bits(true, component, width));
+        let pool = match self.pools.get_mut(&pool_key) {
             Some(pool) => pool,
             None => {
                 // Placed and sized by flush_pools.
                 self.roles.push(ViewRole::Attributes {
                     stride: component_size(component) * width,
-                    filter: compress::Filter::for_animation(component, width),
+                    filter: compress::Filter::for_animation(component, width, self.quaternion_bits),
                 });
                 let view = self.root.push(json::buffer::View {
                     buffer: json::Index::new(0),
@@ -456,7 +475,7 @@ impl Writer {
                     extensions: None,
                     extras: None,
                 });
-                self.pools.entry((component, width)).or_insert(Pool {
+                self.pools.entry(pool_key).or_insert(Pool {
                     view,
                     bytes: Vec::new(),
                 })
@@ -986,9 +1005,14 @@ impl Writer {
                         "{what}: times must be ≥ 0 and increasing"
                     )));
                 }
+                self.quaternion_bits = compress::QUATERNION_BITS;
                 let input =
                     self.accessor(Data::F32(&track.times), Type::Scalar, None, true, &what)?;
+                if scene.skins.iter().any(|s| s.joints.contains(&node)) {
+                    self.quaternion_bits = compress::JOINT_QUATERNION_BITS;
+                }
                 let (path, output) = self.track_output(&track.values, &what)?;
+                self.quaternion_bits = compress::QUATERNION_BITS;
                 let interpolation = match track.interpolation {
                     Interpolation::Linear => json::animation::Interpolation::Linear,
                     Interpolation::Step => json::animation::Interpolation::Step,

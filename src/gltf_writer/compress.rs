@@ -5,7 +5,8 @@
 //! vertex cache first, which that codec compresses best), every vertex and animation view in
 //! ATTRIBUTES mode (vertex codec version 0, the one EXT_meshopt_compression defines), rotations
 //! through the QUATERNION filter and translations/scales through the EXPONENTIAL filter, which
-//! round them to [`QUATERNION_BITS`] and [`EXPONENT_MANTISSA_BITS`] so that the codec finds
+//! round them to [`QUATERNION_BITS`] (a skin joint's, [`JOINT_QUATERNION_BITS`]) and
+//! [`EXPONENT_MANTISSA_BITS`] so that the codec finds
 //! repeated bytes; normals (quantised to bytes by the writer, KHR_mesh_quantization) through
 //! the OCTAHEDRAL filter. The uncompressed layout stays as a fallback buffer without data (so the
 //! extension is required), images stay as they are in the GLB's buffer. Views that carry
@@ -31,8 +32,10 @@ pub enum ViewRole {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Filter {
     None,
-    /// Unit quaternions as normalized i16×4.
-    Quaternion,
+    /// Unit quaternions as normalized i16×4, `bits` per component.
+    Quaternion {
+        bits: i32,
+    },
     /// f32×3 with a shared exponent per vector and `bits` of mantissa.
     Exponential {
         bits: i32,
@@ -41,13 +44,14 @@ pub enum Filter {
     Octahedral,
 }
 
-/// Bits per quaternion component through the QUATERNION filter: all 16 of the writer's
-/// normalized i16, so the filter loses nothing. gltfpack's default of 12 (an error below 1/2¹¹
-/// per component, ~0.03°) is fine for a petal's own turn, but every stem joint's rotation
-/// carries the parts above it: through five joints a petal held on the ground metres from its
+/// Bits per quaternion component through the QUATERNION filter: a rotation error below
+/// 1/2¹¹ per component, ~0.03° (gltfpack's default for rotations is 12 too).
+pub const QUATERNION_BITS: i32 = 12;
+/// The same for a skin joint's rotations (the stem's), kept in a view of their own: all 16 of
+/// the writer's normalized i16, so the filter loses nothing. Each joint carries every part
+/// above it: at 12 bits, through five joints, a petal held on the ground metres from its
 /// swaying flower moved by 4.6 mm (the tulip) against the 1 mm the compressed file is held to.
-/// All rotations share one pooled view, so they share its bits.
-pub const QUATERNION_BITS: i32 = 16;
+pub const JOINT_QUATERNION_BITS: i32 = 16;
 /// Mantissa bits of translations and scales through the EXPONENTIAL filter: relative to the
 /// largest component of each vector, an error below 2⁻¹⁹: 0.07 mm for a petal blown 35 m
 /// (the lotus in a strong wind), where 16 bits would already err by 1.1 mm.
@@ -78,10 +82,13 @@ pub fn exponential_fixed_point(values: &[f32], bits: i32) -> Option<Vec<f32>> {
 }
 
 impl Filter {
-    /// The filter of an animation view of `width` components of GL type `component`.
-    pub fn for_animation(component: u32, width: usize) -> Filter {
+    /// The filter of an animation view of `width` components of GL type `component`
+    /// (rotations at `quaternion_bits`).
+    pub fn for_animation(component: u32, width: usize, quaternion_bits: i32) -> Filter {
         match (component, width) {
-            (5122, 4) => Filter::Quaternion,
+            (5122, 4) => Filter::Quaternion {
+                bits: quaternion_bits,
+            },
             (5126, 3) => Filter::Exponential {
                 bits: EXPONENT_MANTISSA_BITS,
             },
@@ -176,7 +183,7 @@ pub fn meshopt(root: &mut Value, bin: &[u8], roles: &[ViewRole]) -> Result<Vec<u
                     json!({ "byteStride": stride, "count": length / stride, "mode": "ATTRIBUTES" });
                 match filter {
                     Filter::None => {}
-                    Filter::Quaternion => ext["filter"] = "QUATERNION".into(),
+                    Filter::Quaternion { .. } => ext["filter"] = "QUATERNION".into(),
                     Filter::Exponential { .. } => ext["filter"] = "EXPONENTIAL".into(),
                     Filter::Octahedral => ext["filter"] = "OCTAHEDRAL".into(),
                 }
@@ -212,7 +219,7 @@ fn pad4(bytes: &mut Vec<u8>) {
 fn apply_filter(data: &[u8], filter: Filter) -> Vec<u8> {
     match filter {
         Filter::None => data.to_vec(),
-        Filter::Quaternion => {
+        Filter::Quaternion { bits } => {
             let quats: Vec<[f32; 4]> = data
                 .chunks_exact(8)
                 .map(|c| {
@@ -222,7 +229,7 @@ fn apply_filter(data: &[u8], filter: Filter) -> Vec<u8> {
                     })
                 })
                 .collect();
-            meshopt::encode_filter_quat(&quats, QUATERNION_BITS)
+            meshopt::encode_filter_quat(&quats, bits)
                 .iter()
                 .flatten()
                 .flat_map(|v| v.to_le_bytes())
