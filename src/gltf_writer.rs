@@ -165,9 +165,13 @@ struct Writer {
     options: WriteOptions,
     root: json::Root,
     bin: Vec<u8>,
-    /// Animation data by (component type, components per element): one shared view each,
-    /// placed in `bin` by [`Writer::flush_pools`] once everything is written.
-    pools: BTreeMap<(u32, usize), Pool>,
+    /// Animation data by (component type, components per element, quaternion filter bits):
+    /// one shared view each, placed in `bin` by [`Writer::flush_pools`] once everything is
+    /// written.
+    pools: BTreeMap<(u32, usize, i32), Pool>,
+    /// The quaternion filter bits of the track being written (`--compress`): a skin joint's
+    /// rotations go to a view of their own at [`compress::JOINT_QUATERNION_BITS`].
+    quaternion_bits: i32,
     /// What each bufferView holds, by view index (how it may be compressed).
     roles: Vec<ViewRole>,
     /// Some attribute is quantised (KHR_mesh_quantization).
@@ -217,6 +221,9 @@ struct AccessorKey {
     target: Option<u32>,
     bounds: bool,
     normalized: bool,
+    /// The pool's quaternion bits (animation data only): a joint's rotations are not shared
+    /// with the coarser view.
+    quaternion_bits: i32,
 }
 
 /// The bytes of one shared animation view, and the view.
@@ -390,6 +397,7 @@ impl Writer {
             target: target.map(|t| t as u32),
             bounds,
             normalized,
+            quaternion_bits: self.pool_bits(target.is_none(), component.as_gl_enum(), width),
         };
         if let Some(&index) = self.written.get(&key) {
             return Ok(index);
@@ -443,6 +451,16 @@ impl Writer {
         Ok(index)
     }
 
+    /// The quaternion bits that tell pooled data of this layout apart: only rotations (i16×4)
+    /// are filtered by them.
+    fn pool_bits(&self, pooled: bool, component: u32, width: usize) -> i32 {
+        if pooled && (component, width) == (5122, 4) {
+            self.quaternion_bits
+        } else {
+            0
+        }
+    }
+
     /// Appends animation data to the shared view of its kind; returns the view and offset.
     fn pooled(
         &mut self,
@@ -450,13 +468,14 @@ impl Writer {
         width: usize,
         bytes: &[u8],
     ) -> (json::Index<json::buffer::View>, Option<USize64>) {
-        let pool = match self.pools.get_mut(&(component, width)) {
+        let pool_key = (component, width, self.pool_bits(true, component, width));
+        let pool = match self.pools.get_mut(&pool_key) {
             Some(pool) => pool,
             None => {
                 // Placed and sized by flush_pools.
                 self.roles.push(ViewRole::Attributes {
                     stride: component_size(component) * width,
-                    filter: compress::Filter::for_animation(component, width),
+                    filter: compress::Filter::for_animation(component, width, self.quaternion_bits),
                 });
                 let view = self.root.push(json::buffer::View {
                     buffer: json::Index::new(0),
@@ -468,7 +487,7 @@ impl Writer {
                     extensions: None,
                     extras: None,
                 });
-                self.pools.entry((component, width)).or_insert(Pool {
+                self.pools.entry(pool_key).or_insert(Pool {
                     view,
                     bytes: Vec::new(),
                 })
@@ -1006,9 +1025,14 @@ impl Writer {
                         "{what}: times must be ≥ 0 and increasing"
                     )));
                 }
+                self.quaternion_bits = compress::QUATERNION_BITS;
                 let input =
                     self.accessor(Data::F32(&track.times), Type::Scalar, None, true, &what)?;
+                if scene.skins.iter().any(|s| s.joints.contains(&node)) {
+                    self.quaternion_bits = compress::JOINT_QUATERNION_BITS;
+                }
                 let (path, output) = self.track_output(&track.values, &what)?;
+                self.quaternion_bits = compress::QUATERNION_BITS;
                 let interpolation = match track.interpolation {
                     Interpolation::Linear => json::animation::Interpolation::Linear,
                     Interpolation::Step => json::animation::Interpolation::Step,
@@ -1175,6 +1199,18 @@ fn quantise_i8(x: f32) -> i8 {
 /// Rounds a value in [−1, 1] to a normalized i16 (glTF: f = max(c / 32767, −1)).
 fn quantise_i16(x: f32) -> i16 {
     (x.clamp(-1.0, 1.0) * 32767.0).round() as i16
+}
+
+/// A rotation as a client reads it back from the file when a track holds `r` (as f32, normalised,
+/// as `Track` values are): the normalized i16 components the writer rounds it to
+/// ([`unit_i16_quaternion`], on the same f32 value), normalised (what a client's slerp works
+/// on). The writer's search for the unit-closest rounding is no projection (rounding its own
+/// output again can step one unit away, 3·10⁻⁵ rad: a tenth of a millimetre on a petal metres
+/// from a swaying joint), so a baked frame keeps `r` for the file and this for itself.
+pub fn as_written(r: glam::DQuat) -> glam::DQuat {
+    let [x, y, z, w] =
+        unit_i16_quaternion(r.as_quat().normalize().normalize().to_array()).map(f64::from);
+    glam::DQuat::from_xyzw(x, y, z, w).normalize()
 }
 
 /// Rounds a value in [0, 1] to a normalized u16 (glTF: f = c / 65535).
@@ -1361,6 +1397,54 @@ mod tests {
     fn json_of(glb: &[u8]) -> serde_json::Value {
         let length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
         serde_json::from_slice(&glb[20..20 + length]).unwrap()
+    }
+
+    #[test]
+    fn as_written_is_what_a_client_reads_for_a_track_value() {
+        // Small rotations (a swaying joint's) and arbitrary ones, each as a track value (f32,
+        // normalised, as `Track`s hold them), written and read back from the file.
+        let mut seed = 0x5eed_u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let rotations: Vec<glam::DQuat> = (0..2000)
+            .map(|k| {
+                let scale = if k % 2 == 0 { 0.01 } else { 1.0 };
+                let axis = glam::DVec3::new(next(), next(), next()).normalize_or(glam::DVec3::Y);
+                glam::DQuat::from_axis_angle(axis, next() * scale * std::f64::consts::PI)
+            })
+            .collect();
+        let mut s = scene();
+        s.clips[0].tracks.push(Track {
+            target: "root".into(),
+            times: (0..rotations.len()).map(|k| k as f32).collect(),
+            values: TrackValues::Rotation(
+                rotations.iter().map(|r| r.as_quat().normalize()).collect(),
+            ),
+            interpolation: Interpolation::Linear,
+        });
+        let glb = to_glb(&s).unwrap();
+        let asset = crate::gltf_reader::from_bytes(&glb, std::path::Path::new("test.glb")).unwrap();
+        let channel = asset
+            .clip("bloom")
+            .unwrap()
+            .channels
+            .iter()
+            .find(|c| c.path == crate::gltf_reader::Path_::Rotation)
+            .unwrap();
+        for (k, r) in rotations.iter().enumerate() {
+            let v = &channel.values[4 * k..4 * k + 4];
+            let read = glam::DQuat::from_xyzw(v[0] as f64, v[1] as f64, v[2] as f64, v[3] as f64)
+                .normalize();
+            let expected = as_written(*r);
+            assert!(
+                expected.abs_diff_eq(read, 1e-7),
+                "{r:?}: as_written {expected:?}, the file {read:?}"
+            );
+        }
     }
 
     #[test]

@@ -6,6 +6,7 @@ use common::*;
 use florigen::gltf_reader::{self, Path_, Pose};
 use florigen::names;
 use serde_json::Value;
+use std::collections::BTreeSet;
 use std::process::Command;
 
 fn need(program: &str) {
@@ -38,11 +39,27 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let objects = r["objects"].as_object().unwrap();
-        for node in asset.nodes.iter().map(|n| &n.name) {
-            assert!(
-                objects.contains_key(node),
-                "{name}: Blender has no object {node}"
-            );
+        let bones: BTreeSet<&str> = r["bones"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        // A skin's joints (the stem's) are bones of Blender's armature; every other node is an
+        // object.
+        let joints: BTreeSet<usize> = asset.skins.iter().flat_map(|s| s.joints.clone()).collect();
+        for (i, node) in asset.nodes.iter().map(|n| &n.name).enumerate() {
+            if joints.contains(&i) {
+                assert!(
+                    bones.contains(node.as_str()),
+                    "{name}: Blender has no bone {node}"
+                );
+            } else {
+                assert!(
+                    objects.contains_key(node),
+                    "{name}: Blender has no object {node}"
+                );
+            }
         }
         let petals = objects.iter().filter(|(k, _)| names::is_petal(k));
         assert!(petals.clone().count() > 0, "{name}: no petal object");
@@ -79,7 +96,6 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
 /// when several materials need one; none when the result is uniform), so at most two per
 /// material that has the extension and a texture.
 fn blender_imported_the_images(name: &str, asset: &gltf_reader::Asset, reported: &Value) {
-    use std::collections::BTreeSet;
     let blender: BTreeSet<&str> = reported
         .as_array()
         .unwrap()

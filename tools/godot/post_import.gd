@@ -27,7 +27,9 @@ func _is_switch(animation, track):
 	if count < 2:
 		return false
 	# A transform key's value is {"location", "rotation", "scale"}.
+	# A track whose keys are all the same (a joint held still in calm air) switches nothing.
 	var first = animation.track_get_key_value(track, 0)
+	var switches = false
 	for k in range(count):
 		var key = animation.track_get_key_value(track, k)
 		if key["location"] != first["location"] or key["rotation"] != first["rotation"]:
@@ -35,7 +37,9 @@ func _is_switch(animation, track):
 		for c in [key["scale"].x, key["scale"].y, key["scale"].z]:
 			if c != 0.0 and c != 1.0:
 				return false
-	return true
+		if key["scale"] != first["scale"]:
+			switches = true
+	return switches
 
 
 func _players(node):
