@@ -25,16 +25,9 @@ fn need(program: &str) {
 fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
     need("blender");
     let files: Vec<_> = SPECIES.iter().map(|s| glb(s)).collect();
-    let out = Command::new("blender")
-        .args(["-b", "--factory-startup", "--python"])
-        .arg(repo().join("tools/clients/blender_import.py"))
-        .arg("--")
-        .args(&files)
-        .output()
-        .expect("run blender");
     for (name, r) in SPECIES
         .iter()
-        .zip(client_results(out, "blender", SPECIES.len()))
+        .zip(blender_results("blender_import.py", &files))
     {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();
@@ -321,17 +314,10 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
 fn blender_shows_one_leaf_stage_at_a_time_in_every_clip() {
     need("blender");
     let files: Vec<_> = SPECIES.iter().map(|s| glb(s)).collect();
-    let out = Command::new("blender")
-        .args(["-b", "--factory-startup", "--python"])
-        .arg(repo().join("tools/clients/blender_skinned.py"))
-        .arg("--")
-        .args(&files)
-        .output()
-        .expect("run blender");
     let mut checked = 0;
     for (name, r) in SPECIES
         .iter()
-        .zip(client_results(out, "blender", SPECIES.len()))
+        .zip(blender_results("blender_skinned.py", &files))
     {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();

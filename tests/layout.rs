@@ -304,17 +304,10 @@ fn three_js_plays_every_skinned_clip_where_our_sampler_does() {
 #[test]
 fn blender_plays_every_skinned_clip_where_our_sampler_does() {
     let files: Vec<PathBuf> = SPECIES.iter().map(|s| skinned(s)).collect();
-    let out = std::process::Command::new("blender")
-        .args(["-b", "--factory-startup", "--python"])
-        .arg(repo().join("tools/clients/blender_skinned.py"))
-        .arg("--")
-        .args(&files)
-        .output()
-        .expect("run blender (scripts/setup.sh installs it)");
     let mut compared = 0;
     for (name, r) in SPECIES
         .iter()
-        .zip(client_results(out, "blender", SPECIES.len()))
+        .zip(blender_results("blender_skinned.py", &files))
     {
         assert_eq!(
             r["errors"],

@@ -132,6 +132,19 @@ pub fn client_results(
     found
 }
 
+/// Runs one of `tools/clients/`'s Blender scripts headless on `files` and returns its
+/// FLORIGEN_RESULT line for each file (`client_results`).
+pub fn blender_results(script: &str, files: &[PathBuf]) -> Vec<serde_json::Value> {
+    let out = Command::new("blender")
+        .args(["-b", "--factory-startup", "--python"])
+        .arg(repo().join("tools/clients").join(script))
+        .arg("--")
+        .args(files)
+        .output()
+        .expect("run blender (scripts/setup.sh installs it)");
+    client_results(out, "blender", files.len())
+}
+
 /// Runs the Khronos validator on `files` and asserts one report per file, each with no error
 /// and no warning (its messages shown when not).
 #[allow(dead_code)]
