@@ -189,9 +189,6 @@ struct Writer {
 
 type SparseKey = (usize, Vec<u8>, Vec<u8>, bool);
 
-/// The rows where a morph target's position or normal deltas are not zero, if so few that a
-/// sparse accessor is smaller (fewer than a third of the vertices; a part's own target in the
-/// skinned layout's merged mesh), and at least one (a sparse accessor needs one).
 /// Mesh `m`'s default morph weights: those every node drawing it has (the spring stage of a
 /// leaf: shown, young), else zeros. Clients that read a mesh's weights rather than its node's
 /// then still draw the default pose.
@@ -204,6 +201,9 @@ fn default_weights(scene: &Scene, m: usize) -> Vec<f32> {
     }
 }
 
+/// The rows where a morph target's position or normal deltas are not zero, if so few that a
+/// sparse accessor is smaller (fewer than a third of the vertices; a part's own target in the
+/// skinned layout's merged mesh), and at least one (a sparse accessor needs one).
 fn sparse_rows(positions: &[Vec3], normals: &[Vec3]) -> Option<Vec<u32>> {
     let rows: Vec<u32> = (0..positions.len())
         .filter(|&k| positions[k] != Vec3::ZERO || normals.get(k).is_some_and(|n| *n != Vec3::ZERO))
@@ -875,6 +875,9 @@ impl Writer {
     }
 
     fn write_nodes(&mut self, scene: &Scene) -> Result<(), WriteError> {
+        let mesh_weights: Vec<Vec<f32>> = (0..scene.meshes.len())
+            .map(|m| default_weights(scene, m))
+            .collect();
         for n in &scene.nodes {
             if !(n.translation.is_finite() && n.rotation.is_finite() && n.scale.is_finite()) {
                 return Err(WriteError::NotFinite(format!("node {}", n.name)));
@@ -898,7 +901,7 @@ impl Writer {
                     .filter(|&m| {
                         !n.weights.is_empty()
                             && !scene.meshes[m].targets.is_empty()
-                            && n.weights != default_weights(scene, m)
+                            && n.weights != mesh_weights[m]
                     })
                     .map(|_| n.weights.clone()),
                 extras: n.extras.as_ref().and_then(raw),
