@@ -1028,14 +1028,14 @@ impl Writer {
                         "{what}: times must be ≥ 0 and increasing"
                     )));
                 }
-                self.quaternion_bits = compress::QUATERNION_BITS;
                 let input =
                     self.accessor(Data::F32(&track.times), Type::Scalar, None, true, &what)?;
-                if scene.skins.iter().any(|s| s.joints.contains(&node)) {
-                    self.quaternion_bits = compress::JOINT_QUATERNION_BITS;
-                }
+                self.quaternion_bits = if scene.skins.iter().any(|s| s.joints.contains(&node)) {
+                    compress::JOINT_QUATERNION_BITS
+                } else {
+                    compress::QUATERNION_BITS
+                };
                 let (path, output) = self.track_output(&track.values, &what)?;
-                self.quaternion_bits = compress::QUATERNION_BITS;
                 let interpolation = match track.interpolation {
                     Interpolation::Linear => json::animation::Interpolation::Linear,
                     Interpolation::Step => json::animation::Interpolation::Step,
