@@ -511,33 +511,27 @@ impl Writer {
     }
 
     /// Places each shared animation view's bytes in the buffer, sizes the view and sets each
-    /// accessor's offset in it. An accessor whose bytes begin another one's reads them there
-    /// instead of a copy of its own: a floating petal's track in a fall clip is the start of
-    /// the same petal's track in `lifecycle`, which drifts on past it (`fall::carry_drift`).
-    /// The rest keep the order they were written in; elements are multiples of 4 bytes (8 for
-    /// 16-bit rotations), so every offset stays aligned to its component size.
+    /// accessor's offset in it. An accessor whose bytes lie inside another one's, element for
+    /// element, reads them there instead of a copy of its own: a floating petal's track in a
+    /// fall clip is the start of the same petal's track in `lifecycle`, which drifts on past it
+    /// (`fall::carry_drift`), and a leaf's flutter in the breeze is its flutter in `lifecycle`
+    /// after the key that holds it until the fall begins. The rest keep the order they were
+    /// written in; elements are multiples of 4 bytes (8 for 16-bit rotations), so every offset
+    /// stays aligned to its component size.
     fn flush_pools(&mut self) {
-        for pool in std::mem::take(&mut self.pools).into_values() {
+        for (&(component, width, _), pool) in std::mem::take(&mut self.pools).iter() {
             let blobs = &pool.blobs;
-            // Where each blob's bytes are read: the longest blob that starts with them (the
-            // first written of equal ones), or its own.
-            let home: Vec<usize> = (0..blobs.len())
-                .map(|k| {
-                    let bytes = &blobs[k].1;
-                    (0..blobs.len())
-                        .filter(|&o| blobs[o].1.starts_with(bytes))
-                        .max_by_key(|&o| (blobs[o].1.len(), std::cmp::Reverse(o)))
-                        .unwrap_or(k)
-                })
-                .collect();
+            let element = component_size(component) * width;
+            let homes = pool_homes(blobs, element);
             let mut bytes = Vec::new();
             let mut offsets = vec![0usize; blobs.len()];
-            for k in (0..blobs.len()).filter(|&k| home[k] == k) {
+            for k in (0..blobs.len()).filter(|&k| homes[k] == (k, 0)) {
                 offsets[k] = bytes.len();
                 bytes.extend_from_slice(&blobs[k].1);
             }
             for (k, (index, _)) in blobs.iter().enumerate() {
-                let offset = offsets[home[k]];
+                let (home, at) = homes[k];
+                let offset = offsets[home] + at;
                 self.root.accessors[index.value()].byte_offset =
                     (offset > 0).then_some(USize64(offset as u64));
             }
@@ -1224,6 +1218,44 @@ fn shortest_f32_numbers(value: &mut serde_json::Value) {
 }
 
 /// Bytes of a component type given by its GL enum.
+/// Where each pooled blob's bytes are read, as (blob, byte offset in it): the longest blob
+/// holding them at a whole element (`element` bytes), the first written of equal ones, at the
+/// first such element; a blob held by none reads its own bytes, (itself, 0). The longest
+/// holder holds itself, so one level of homes places every blob. Candidates are found by
+/// their first element: each element of each blob is looked up once.
+fn pool_homes(
+    blobs: &[(json::Index<json::Accessor>, Vec<u8>)],
+    element: usize,
+) -> Vec<(usize, usize)> {
+    let mut by_first: HashMap<&[u8], Vec<usize>> = HashMap::new();
+    for (k, (_, bytes)) in blobs.iter().enumerate() {
+        if bytes.len() >= element {
+            by_first.entry(&bytes[..element]).or_default().push(k);
+        }
+    }
+    let mut homes: Vec<(usize, usize)> = (0..blobs.len()).map(|k| (k, 0)).collect();
+    // Holders in the order they were written, each element ascending: the first match found
+    // for a (holder length) is the earliest holder at its first element.
+    for (o, (_, holder)) in blobs.iter().enumerate() {
+        for at in (0..holder.len()).step_by(element) {
+            let Some(candidates) = by_first.get(&holder[at..(at + element).min(holder.len())])
+            else {
+                continue;
+            };
+            for &k in candidates {
+                let bytes = &blobs[k].1;
+                let (best, _) = homes[k];
+                let longer = holder.len() > blobs[best].1.len()
+                    || (holder.len() == blobs[best].1.len() && o < best);
+                if longer && holder[at..].starts_with(bytes) {
+                    homes[k] = (o, at);
+                }
+            }
+        }
+    }
+    homes
+}
+
 fn component_size(gl: u32) -> usize {
     match gl {
         5120 | 5121 => 1,
@@ -1553,6 +1585,51 @@ mod tests {
         assert_eq!(values("bloom"), [0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
         let flat: Vec<f32> = longer.iter().flat_map(|v| v.to_array()).collect();
         assert_eq!(values("longer"), flat);
+    }
+
+    #[test]
+    fn an_animation_output_inside_another_is_read_from_inside_it() {
+        // As a leaf's flutter in a fall clip is its flutter in `lifecycle` after the key that
+        // holds it until the fall begins: stored once, read one element in.
+        let mut scene = scene();
+        let turn = |a: f32| Quat::from_rotation_y(a);
+        let flutter = vec![turn(0.1), turn(0.3), turn(0.2)];
+        let held = [vec![turn(0.1)], flutter.clone()].concat();
+        for (name, times, values) in [
+            ("fall", vec![0.0, 0.5, 1.0], flutter.clone()),
+            ("life", vec![0.0, 4.0, 4.5, 5.0], held.clone()),
+        ] {
+            scene.clips.push(Clip {
+                name: name.into(),
+                tracks: vec![Track {
+                    target: "root".into(),
+                    times,
+                    values: TrackValues::Rotation(values),
+                    interpolation: Interpolation::Linear,
+                }],
+            });
+        }
+        let glb = to_glb(&scene).unwrap();
+        let json = json_of(&glb);
+        let output = |clip: usize| {
+            let a = &json["animations"][clip];
+            let k = a["samplers"][0]["output"].as_u64().unwrap() as usize;
+            json["accessors"][k].clone()
+        };
+        let (fall, life) = (output(1), output(2));
+        assert_eq!(fall["bufferView"], life["bufferView"]);
+        let offset = |a: &serde_json::Value| a.get("byteOffset").map_or(0, |o| o.as_u64().unwrap());
+        assert_eq!(offset(&fall), offset(&life) + 8, "one i16 quaternion in");
+        let view = &json["bufferViews"][life["bufferView"].as_u64().unwrap() as usize];
+        assert_eq!(view["byteLength"], 32, "four rotations, stored once");
+        let asset = crate::gltf_reader::from_bytes(&glb, std::path::Path::new("test.glb")).unwrap();
+        let values = |clip: &str| asset.clip(clip).unwrap().channels[0].values.clone();
+        let (fall, life) = (values("fall"), values("life"));
+        assert_eq!(life[4..], fall[..], "the flutter after the held key");
+        for (read, q) in fall.chunks_exact(4).zip(&flutter) {
+            let read = Quat::from_array([read[0], read[1], read[2], read[3]]).normalize();
+            assert!(read.angle_between(*q) < 2e-4, "{read} for {q}");
+        }
     }
 
     #[test]
