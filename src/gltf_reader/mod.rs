@@ -65,7 +65,8 @@ pub struct Asset {
     pub json_size: usize,
     /// Bytes of the distinct accessors that meshes use (shared data counted once).
     pub geometry_bytes: usize,
-    /// Bytes of the distinct accessors that animations use.
+    /// Bytes of the buffer that animations read (an accessor read from inside another's bytes
+    /// counted once).
     pub animation_bytes: usize,
     /// The default scene's extras say `"ground": "water"`: the plane y = 0 is a water surface
     /// (a florigen plant whose table stands it in water), not soil.
@@ -753,7 +754,10 @@ fn read_clips(
     for anim in doc.animations() {
         for sampler in anim.samplers() {
             for a in [sampler.input(), sampler.output()] {
-                animation_accessors.insert(a.index(), a.count() * a.size());
+                let start = a
+                    .view()
+                    .map(|v| (v.buffer().index(), v.offset() + a.offset()));
+                animation_accessors.insert(a.index(), (start, a.count() * a.size()));
             }
         }
         let mut channels = Vec::new();
@@ -770,8 +774,32 @@ fn read_clips(
             bytes,
         });
     }
-    asset.animation_bytes = animation_accessors.values().sum();
+    asset.animation_bytes = bytes_read(animation_accessors.into_values());
     Ok(())
+}
+
+/// Bytes of the buffers that accessors (at (buffer, byte offset), that long; no view: none
+/// stored) read, each byte once however many of them read it.
+fn bytes_read(accessors: impl Iterator<Item = (Option<(usize, usize)>, usize)>) -> usize {
+    let mut ranges: Vec<(usize, usize, usize)> = accessors
+        .filter_map(|(start, len)| start.map(|(buffer, at)| (buffer, at, at + len)))
+        .collect();
+    ranges.sort_unstable();
+    let mut total = 0;
+    let mut reached: Option<(usize, usize)> = None;
+    for (buffer, start, end) in ranges {
+        let from = match reached {
+            Some((b, r)) if b == buffer => start.max(r),
+            _ => start,
+        };
+        total += end.saturating_sub(from);
+        let r = match reached {
+            Some((b, r)) if b == buffer => r.max(end),
+            _ => end,
+        };
+        reached = Some((buffer, r));
+    }
+    total
 }
 
 fn read_channel(
@@ -848,4 +876,27 @@ fn read_channel(
         values,
         width,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bytes_read;
+
+    #[test]
+    fn bytes_read_by_several_accessors_count_once() {
+        // Buffer 0: [0, 36) and [8, 24) inside it, [40, 48) apart; buffer 1 at the same
+        // offsets counts on its own; an accessor without a view stores nothing.
+        let accessors = [
+            (Some((0, 0)), 36),
+            (Some((0, 8)), 16),
+            (Some((0, 40)), 8),
+            (Some((1, 8)), 16),
+            (None, 100),
+        ];
+        assert_eq!(bytes_read(accessors.into_iter()), 36 + 8 + 16);
+        assert_eq!(
+            bytes_read([(Some((0, 0)), 8), (Some((0, 4)), 8)].into_iter()),
+            12
+        );
+    }
 }
