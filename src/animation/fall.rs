@@ -398,9 +398,9 @@ pub fn simulate(
 
 /// How long after the last scheduled release the sway is first simulated for, s (a petal takes
 /// a few seconds to fall and settle; a longer fall runs again). The bundled plants' falls end
-/// 1.4–3.2 s after their last scheduled release (the lotus in calm air the latest), so 5 s
-/// leaves them room; the sway and the leaves' flutter cost in proportion to it (12 s before:
-/// 12 % more CPU for the whole build, README "Build time and file size").
+/// at most 1.4–3.2 s after their last scheduled release (the lotus in calm air the latest), so
+/// 5 s leaves them room; the sway and the leaves' flutter cost in proportion to it (with 12 s
+/// the whole build took 1/0.87 of the CPU, README "Build time and file size").
 pub const SWAY_FLIGHT_ALLOWANCE_S: f64 = 5.0;
 
 /// Every body's fall in one wind, the plant swaying as `sway` says.
