@@ -15,7 +15,9 @@
 //!   files, against the same textures stored as PNG (the writer's former encoding).
 //!
 //! `-- --quick` skips the micro-benchmarks above the build; `-- --species-dir DIR` measures the
-//! tables in DIR instead of the bundled ones (the fall, the build and the bytes).
+//! tables in DIR instead of the bundled ones (the fall, the build and the bytes); `-- --baseline
+//! BIN` measures the whole build against another florigen binary's (e.g. main's) in the same
+//! run, alternating, and prints the README's stage table with both.
 use florigen::animation::fall::{self, FallSettings};
 use florigen::animation::keyframes::{reduce, Tolerance};
 use florigen::leaves::{self, synthesis, venation};
@@ -33,16 +35,37 @@ fn species_dir() -> Option<std::path::PathBuf> {
         .map(std::path::PathBuf::from)
 }
 
+/// The florigen binary given by `--baseline`, if any: its whole build is measured in the same
+/// run, alternating with this one's, stage by stage (its `build --timings`).
+fn baseline_binary() -> Option<std::path::PathBuf> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == "--baseline")
+        .and_then(|k| args.get(k + 1))
+        .map(std::path::PathBuf::from)
+}
+
+/// Fields of /proc/self/stat after the command name (which may hold spaces), as numbers.
+fn stat_fields() -> Vec<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    after
+        .split_whitespace()
+        .map(|f| f.parse().unwrap_or(0.0))
+        .collect()
+}
+
+/// CPU time of the children this process has waited for, s (cutime + cstime, fields 16 and 17
+/// of /proc/self/stat, 14 and 15 after the name; every thread of each child).
+fn children_cpu_seconds() -> f64 {
+    let fields = stat_fields();
+    (fields.get(13).unwrap_or(&0.0) + fields.get(14).unwrap_or(&0.0)) / 100.0
+}
+
 /// CPU time of every thread of this process so far, s (user + system, /proc/self/stat, in
 /// clock ticks of 10 ms): what the whole build costs whatever the thread count.
 fn process_cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    // Fields after the command name (which may hold spaces) from its closing parenthesis.
-    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
-    let fields: Vec<f64> = after
-        .split_whitespace()
-        .map(|f| f.parse().unwrap_or(0.0))
-        .collect();
+    let fields = stat_fields();
     // utime and stime are fields 14 and 15 of the whole line, 12 and 13 after the name.
     (fields.get(11).unwrap_or(&0.0) + fields.get(12).unwrap_or(&0.0)) / 100.0
 }
@@ -298,10 +321,130 @@ fn build_everything(out: &Path, jobs: usize) -> (f64, f64, Vec<(&'static str, f6
     (wall, cpu, stages)
 }
 
+/// Builds every species with another florigen binary as the CLI runs it (`build --timings`);
+/// returns (wall s, CPU s of all its threads, per-stage s summed over species, in stage order).
+fn build_with(binary: &Path, out: &Path, jobs: usize) -> (f64, f64, Vec<(String, f64)>) {
+    let mut command = std::process::Command::new(binary);
+    command
+        .args(["build", "--timings", "--jobs", &jobs.to_string(), "-o"])
+        .arg(out);
+    if let Some(dir) = species_dir() {
+        command.arg("--species-dir").arg(dir);
+    }
+    let (started, cpu) = (Instant::now(), children_cpu_seconds());
+    let output = command.output().expect("the baseline binary runs");
+    let (wall, cpu) = (
+        started.elapsed().as_secs_f64(),
+        children_cpu_seconds() - cpu,
+    );
+    assert!(output.status.success(), "the baseline build failed");
+    let mut stages: Vec<(String, f64)> = Vec::new();
+    let text = String::from_utf8_lossy(&output.stdout);
+    // Lines "      timings: geometry 0.010 s, bloom 0.000 s, fall (3 winds) 1.320 s, ...".
+    for line in text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("timings: "))
+    {
+        for item in line.split(", ") {
+            let Some((stage, t)) = item
+                .strip_suffix(" s")
+                .and_then(|i| i.rsplit_once(' '))
+                .and_then(|(stage, t)| Some((stage, t.parse::<f64>().ok()?)))
+            else {
+                continue;
+            };
+            match stages.iter_mut().find(|(s, _)| s == stage) {
+                Some(entry) => entry.1 += t,
+                None => stages.push((stage.to_string(), t)),
+            }
+        }
+    }
+    (wall, cpu, stages)
+}
+
+/// Median of a sample.
+fn med(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Of several runs' stage times, the run whose total is nearest `total`.
+fn nearest_run<S>(runs: &[Vec<(S, f64)>], total: f64) -> &Vec<(S, f64)> {
+    let sum = |s: &Vec<(S, f64)>| s.iter().map(|x| x.1).sum::<f64>();
+    runs.iter()
+        .min_by(|a, b| (sum(a) - total).abs().total_cmp(&(sum(b) - total).abs()))
+        .expect("at least one run")
+}
+
+/// The whole build against `--baseline`'s, alternating run by run: whole-build wall and CPU on
+/// 1 and `jobs` threads, and the README's stage table (one thread, summed over species).
+fn whole_build_against(baseline: &Path, jobs: usize, runs: usize) {
+    let (ours_dir, theirs_dir) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    // Per thread count (1, jobs): wall and CPU samples, ours and the baseline's.
+    let mut ours = [[Vec::new(), Vec::new()], [Vec::new(), Vec::new()]];
+    let mut theirs = [[Vec::new(), Vec::new()], [Vec::new(), Vec::new()]];
+    let (mut our_stages, mut their_stages) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        for (k, threads) in [1, jobs].into_iter().enumerate() {
+            let (wall, cpu, stages) = build_everything(ours_dir.path(), threads);
+            ours[k][0].push(wall);
+            ours[k][1].push(cpu);
+            let (b_wall, b_cpu, b_stages) = build_with(baseline, theirs_dir.path(), threads);
+            theirs[k][0].push(b_wall);
+            theirs[k][1].push(b_cpu);
+            if threads == 1 {
+                our_stages.push(stages);
+                their_stages.push(b_stages);
+            }
+        }
+    }
+    println!(
+        "\nwhole build against {} (median of {runs}, alternating):",
+        baseline.display()
+    );
+    for (k, threads) in [1, jobs].into_iter().enumerate() {
+        let (w, c) = (med(&mut ours[k][0]), med(&mut ours[k][1]));
+        let (bw, bc) = (med(&mut theirs[k][0]), med(&mut theirs[k][1]));
+        println!(
+            "  {threads} thread(s): baseline {bw:.2} s wall, {bc:.2} s CPU; this {w:.2} s wall, {c:.2} s CPU: {:.2}x the wall, {:.2}x the CPU",
+            w / bw,
+            c / bc
+        );
+    }
+    let ours_run = nearest_run(&our_stages, med(&mut ours[0][0]));
+    let theirs_run = nearest_run(&their_stages, med(&mut theirs[0][0]));
+    let (total, b_total) = (
+        ours_run.iter().map(|x| x.1).sum::<f64>(),
+        theirs_run.iter().map(|x| x.1).sum::<f64>(),
+    );
+    println!("\n| stage | baseline s | share | this s | share | this / baseline |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    for (stage, t) in ours_run {
+        let b = theirs_run
+            .iter()
+            .find(|(s, _)| s == stage)
+            .map_or(f64::NAN, |x| x.1);
+        // A stage under a millisecond has no ratio worth printing.
+        let ratio = match b >= 1e-3 {
+            true => format!("{:.2}", t / b),
+            false => "—".to_string(),
+        };
+        println!(
+            "| {stage} | {b:.3} | {:.0} % | {t:.3} | {:.0} % | {ratio} |",
+            100.0 * b / b_total,
+            100.0 * t / total,
+        );
+    }
+}
+
 fn whole_build() {
     let dir = tempfile::tempdir().unwrap();
     let jobs = florigen::build::default_jobs();
     let runs = 3;
+    if let Some(baseline) = baseline_binary() {
+        whole_build_against(&baseline, jobs, runs);
+        return;
+    }
     let (mut one, mut many, mut cpu) = (Vec::new(), Vec::new(), Vec::new());
     let mut stages = Vec::new();
     for _ in 0..runs {
@@ -311,10 +454,6 @@ fn whole_build() {
         stages.push(s);
         many.push(build_everything(dir.path(), jobs).0);
     }
-    let med = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
     let (t1, tn, c1) = (med(&mut one), med(&mut many), med(&mut cpu));
     println!(
         "\nwhole build of {} species (median of {runs}):",
@@ -325,13 +464,7 @@ fn whole_build() {
         t1 / tn,
         c1 / jobs as f64
     );
-    let median_run = stages
-        .iter()
-        .min_by(|a, b| {
-            let total = |s: &Vec<(&str, f64)>| s.iter().map(|x| x.1).sum::<f64>();
-            (total(a) - t1).abs().total_cmp(&(total(b) - t1).abs())
-        })
-        .unwrap();
+    let median_run = nearest_run(&stages, t1);
     let total: f64 = median_run.iter().map(|x| x.1).sum();
     println!("  stages on 1 thread, summed over species:");
     for (stage, t) in median_run {
