@@ -24,6 +24,13 @@ pub fn stem_joint(j: usize) -> String {
     format!("stem.joint.{j}")
 }
 
+/// Joint `j` of a bending side axis named `axis` (`branch.<b>`, `pedicel.<k>`): as the main
+/// stem's, at the base of its frustum j; joint 0 is a child of the stem joint the axis grows
+/// from, and the axis's skinned mesh and the parts growing from its frustum j ride on it.
+pub fn axis_joint(axis: &str, j: usize) -> String {
+    format!("{axis}.joint.{j}")
+}
+
 /// Clip names.
 pub const BLOOM_CLIP: &str = "bloom";
 pub const SEASONS_CLIP: &str = "seasons";

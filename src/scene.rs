@@ -248,19 +248,34 @@ pub fn compose(
     let axis_nodes = scene.add_axes(table, plant, stem_material, seed);
     let flower_indices: Vec<usize> = flowers.into_iter().map(|f| scene.push_node(f)).collect();
     let anchors = crate::animation::sway::anchors(table, plant);
-    let flower_links = anchors.flowers.into_iter().map(Some).collect();
+    let flower_links = anchors.flowers.iter().copied().map(Some).collect();
     let parts: Vec<(usize, Option<usize>)> = [
-        (axis_nodes, anchors.axes),
-        (leaf_nodes, anchors.leaves),
+        (axis_nodes.clone(), anchors.axes.clone()),
+        (leaf_nodes, anchors.leaves.clone()),
         (flower_indices, flower_links),
     ]
     .into_iter()
     .flat_map(|(nodes, links)| nodes.into_iter().zip(links))
     .collect();
-    let riders: Vec<(usize, usize)> = parts
+    // A bending side axis's mesh is skinned to joints of its own, which ride where it did.
+    let bent: Vec<usize> = anchors.sides.iter().map(|s| axis_nodes[s.axis]).collect();
+    let parts: Vec<(usize, Option<usize>)> = parts
+        .into_iter()
+        .filter(|(n, _)| !bent.contains(n))
+        .collect();
+    let mut riders: Vec<(usize, usize)> = parts
         .iter()
         .filter_map(|&(n, link)| link.map(|l| (n, l)))
         .collect();
+    let side_joints = scene.add_side_joints(plant, &anchors, &mut riders);
+    let side_roots: Vec<(usize, Option<usize>)> = anchors
+        .sides
+        .iter()
+        .zip(&side_joints)
+        .map(|(s, joints)| (joints[0], s.parent))
+        .collect();
+    riders.extend(side_roots.iter().filter_map(|&(n, l)| l.map(|l| (n, l))));
+    let parts: Vec<(usize, Option<usize>)> = parts.into_iter().chain(side_roots).collect();
     // What grows from the crown stands on the ground, beside the stem.
     let grounded: Vec<usize> = parts
         .iter()
@@ -280,6 +295,7 @@ pub fn compose(
             .collect(),
     });
     let stem_index = scene.push_node(stem);
+    let bent_roots = scene.skin_side_axes(plant, &anchors, (&side_joints, &joints), &bent);
     let mut root = node(&Placement {
         name: name.to_string(),
         translation: glam::DVec3::ZERO,
@@ -295,7 +311,7 @@ pub fn compose(
     let root_index = scene.push_node(root);
     // A skinned mesh ignores its node's transform: its node is a root of its own, beside the
     // plant's (as the validator wants), and its joints are in the plant's tree.
-    scene.roots = vec![root_index, stem_index];
+    scene.roots = [vec![root_index, stem_index], bent_roots].concat();
     scene
 }
 
@@ -385,6 +401,111 @@ impl Scene {
         base.children = vec![joints[0]];
         let base = self.push_node(base);
         (joints, base)
+    }
+}
+
+impl Scene {
+    /// Each bending side axis's joints `<axis>.joint.<j>` (as the stem's: joint j at the base
+    /// of its frustum j, a child of joint j − 1, unturned at rest; joint 0 placed relative to
+    /// the stem joint it grows from, or to the plant's root for one from the ground), each
+    /// holding the parts riding on its frustum (taken out of `riders`, moved into its frame).
+    /// Joint 0 of each becomes a rider of the stem link the axis grows from (the caller's).
+    /// Returns each axis's joints, base first.
+    fn add_side_joints(
+        &mut self,
+        plant: &PlantGeometry,
+        anchors: &crate::animation::sway::Anchors,
+        riders: &mut Vec<(usize, usize)>,
+    ) -> Vec<Vec<usize>> {
+        anchors
+            .sides
+            .iter()
+            .map(|side| {
+                let links = side.links();
+                let mut joints = vec![0; links];
+                let mut above: Option<usize> = None;
+                for j in (0..links).rev() {
+                    let own = side.first + j;
+                    let mut children: Vec<usize> = riders
+                        .iter()
+                        .filter(|(_, link)| *link == own)
+                        .map(|&(n, _)| n)
+                        .collect();
+                    riders.retain(|(_, link)| *link != own);
+                    for &n in &children {
+                        self.nodes[n].translation -= side.centres[j].as_vec3();
+                    }
+                    children.extend(above);
+                    let mut joint = node(&Placement {
+                        name: crate::names::axis_joint(&plant.axes[side.axis].placement.name, j),
+                        // Joint 0 in the plant's frame, as a rider (moved into its stem
+                        // joint's frame with the other riders).
+                        translation: match j {
+                            0 => side.centres[0],
+                            _ => side.centres[j] - side.centres[j - 1],
+                        },
+                        rotation: glam::DQuat::IDENTITY,
+                        scale: 1.0,
+                    });
+                    joint.children = children;
+                    joints[j] = self.push_node(joint);
+                    above = Some(joints[j]);
+                }
+                joints
+            })
+            .collect()
+    }
+}
+
+impl Scene {
+    /// Each bending side axis's node (`bent`, per `anchors.sides`) made a skinned mesh: a
+    /// scene root without a transform of its own (as the stem's), its mesh skinned as the
+    /// stem's in the axis's own frame (every axis of one shape shares mesh and weights), its
+    /// skin its joints (`side_joints`) and, for its bottom ring, the stem joint it grows from
+    /// (`stem_joints`; joint 0 for an axis from the ground). The inverse binds take the
+    /// placement into account: `B_j⁻¹ = T(−c_j)·P`. Returns the nodes, for the roots.
+    fn skin_side_axes(
+        &mut self,
+        plant: &PlantGeometry,
+        anchors: &crate::animation::sway::Anchors,
+        (side_joints, stem_joints): (&[Vec<usize>], &[usize]),
+        bent: &[usize],
+    ) -> Vec<usize> {
+        let stem_centres = &plant.stem_axis.centres;
+        for ((side, joints), &n) in anchors.sides.iter().zip(side_joints).zip(bent) {
+            let axis = &plant.axes[side.axis];
+            let shape = &plant.axis_shapes[axis.shape];
+            let mesh = self.nodes[n].mesh.expect("an axis has a mesh");
+            if self.meshes[mesh].skinning.is_empty() {
+                self.meshes[mesh].skinning =
+                    stem_skinning(&shape.surface, &shape.shape.path.centres);
+            }
+            let place = glam::DMat4::from_scale_rotation_translation(
+                glam::DVec3::splat(axis.placement.scale),
+                axis.placement.rotation,
+                axis.placement.translation,
+            );
+            let (base, base_rest) = match side.parent {
+                Some(p) => (stem_joints[p], stem_centres[p]),
+                None => (joints[0], side.centres[0]),
+            };
+            let inverse_bind = side.centres[..joints.len()]
+                .iter()
+                .chain([&base_rest])
+                .map(|c| (glam::DMat4::from_translation(-*c) * place).as_mat4())
+                .collect();
+            let node = &mut self.nodes[n];
+            node.translation = Vec3::ZERO;
+            node.rotation = Quat::IDENTITY;
+            node.scale = Vec3::ONE;
+            node.skin = Some(self.skins.len());
+            self.skins.push(Skin {
+                name: self.resource_name(&axis.placement.name),
+                joints: [joints.clone(), vec![base]].concat(),
+                inverse_bind,
+            });
+        }
+        bent.to_vec()
     }
 }
 

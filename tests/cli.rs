@@ -498,8 +498,14 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
             .unwrap();
     let roots = json["node_tree"].as_array().unwrap();
     // The plant's tree, and beside it the skinned stem's node (a skinned mesh ignores its
-    // node's transform: the validator wants it a root), whose joints are in the plant's tree.
-    assert_eq!(roots.len(), 2, "the plant and its skinned stem");
+    // node's transform: the validator wants it a root), whose joints are in the plant's tree;
+    // so too each bending side axis's (the orchid's seven pedicels, `pedicel.<k>`).
+    let pedicels: Vec<String> = (0..7).map(|k| florigen::names::pedicel(Some(k))).collect();
+    assert_eq!(
+        roots.len(),
+        2 + pedicels.len(),
+        "the plant, its skinned stem and its skinned pedicels"
+    );
     let root = |name: &str| {
         roots
             .iter()
@@ -523,8 +529,25 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
             .as_array()
             .map_or(0, |c| c.iter().map(count).sum())
     }
+    for pedicel in &pedicels {
+        let node = root(pedicel);
+        assert!(node["mesh"].is_string());
+        assert_eq!(count(node), 1, "the skinned {pedicel}'s node holds nothing");
+        // Its joints hang in a chain under the stem joint it grows from.
+        let mut joint = find(plant, &florigen::names::axis_joint(pedicel, 0))
+            .unwrap_or_else(|| panic!("{pedicel}.joint.0 in the tree"));
+        for j in 1..5 {
+            let name = florigen::names::axis_joint(pedicel, j);
+            joint = joint["children"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["name"] == name.as_str())
+                .unwrap_or_else(|| panic!("{name} hangs under the joint below it"));
+        }
+    }
     assert_eq!(
-        count(plant) + count(stem),
+        count(plant) + count(stem) + pedicels.iter().map(|p| count(root(p))).sum::<usize>(),
         json["nodes"].as_u64().unwrap() as usize
     );
     // The stem's joints hang in a chain from its fixed base, under the plant's root.

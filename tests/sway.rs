@@ -381,3 +381,170 @@ fn a_leaf_is_drawn_where_the_sway_says_every_part_is() {
         assert!(worst < 1e-4, "{name}: {worst} m");
     }
 }
+
+/// The bending side axes of a built plant: per axis, its name, its joints' node indices (base
+/// first), the stem joint it grows from and its frustums' centres at rest (plant frame).
+fn bent_axes(asset: &Asset, name: &str) -> Vec<(String, Vec<usize>, usize, Vec<Vec3>)> {
+    let geometry = plant::grow(&table(name), Resolution::default());
+    geometry
+        .axes
+        .iter()
+        .filter_map(|axis| {
+            let n = &axis.placement.name;
+            let path = &geometry.axis_shapes[axis.shape].shape.path;
+            let joints: Vec<usize> = (0..path.centres.len() - 1)
+                .map(|j| asset.node(&florigen::names::axis_joint(n, j)))
+                .collect::<Option<_>>()?;
+            let parent = (0..asset.nodes.len())
+                .find(|&p| asset.nodes[p].children.contains(&joints[0]))
+                .expect("joint 0 has a parent");
+            let centres = path
+                .centres
+                .iter()
+                .map(|&c| axis.placement.apply(c).as_vec3())
+                .collect();
+            Some((n.clone(), joints, parent, centres))
+        })
+        .collect()
+}
+
+/// The largest displacement of each bending axis's tip from where its parent stem joint would
+/// carry it rigidly, over a clip sampled every 50 ms from the file, m; and the largest
+/// distance of a part hanging under one of its joints from the drawn axis's frustum, relative
+/// to its rest distance, m.
+fn side_bending(name: &str, clip: &str) -> (Vec<(String, f32)>, f32) {
+    let asset = asset(name);
+    let axes = bent_axes(&asset, name);
+    let rest = Pose::rest(&asset).world(&asset);
+    let data = asset.clip(clip).expect("clip");
+    let carried = |world: &[glam::Mat4], node: usize, p: Vec3| {
+        (world[node] * rest[node].inverse()).transform_point3(p)
+    };
+    let parts_off = |world: &[glam::Mat4], joints: &[usize], centres: &[Vec3]| {
+        let line: Vec<Vec3> = (0..centres.len())
+            .map(|k| carried(world, joints[k.min(joints.len() - 1)], centres[k]))
+            .collect();
+        let rest_line: Vec<Vec3> = (0..centres.len())
+            .map(|k| carried(&rest, joints[k.min(joints.len() - 1)], centres[k]))
+            .collect();
+        let mut off = 0.0f32;
+        for (j, &joint) in joints.iter().enumerate() {
+            for &c in &asset.nodes[joint].children {
+                if joints.contains(&c) {
+                    continue;
+                }
+                let now = to_polyline(&line[j..j + 2], world[c].transform_point3(Vec3::ZERO));
+                let then = to_polyline(&rest_line[j..j + 2], rest[c].transform_point3(Vec3::ZERO));
+                off = off.max((now - then).abs());
+            }
+        }
+        off
+    };
+    let mut peak = vec![0.0f32; axes.len()];
+    let mut off = 0.0f32;
+    for k in 0..=((data.duration() / 0.05) as usize) {
+        let world = Pose::at(&asset, Some(data), k as f32 * 0.05).world(&asset);
+        for (a, (_, joints, parent, centres)) in axes.iter().enumerate() {
+            let tip = *centres.last().unwrap();
+            let bent = carried(&world, *joints.last().unwrap(), tip);
+            let rigid = carried(&world, *parent, tip);
+            peak[a] = peak[a].max((bent - rigid).length());
+            off = off.max(parts_off(&world, joints, centres));
+        }
+    }
+    let named = axes.into_iter().map(|a| a.0).zip(peak).collect();
+    (named, off)
+}
+
+#[test]
+fn side_axes_bend_on_their_own_and_what_grows_on_them_stays_on_them() {
+    // The gardenia's branches and the staked lily's pedicels: each tip against where the stem
+    // joint it grows from would carry it rigidly, read back from the file.
+    for name in ["gardenia", "lily"] {
+        let (breeze, breeze_off) = side_bending(name, "fall_breeze");
+        let (strong, strong_off) = side_bending(name, "fall_strong");
+        assert!(!strong.is_empty(), "{name}: no bending side axis");
+        let most = |v: &[(String, f32)]| v.iter().map(|x| x.1).fold(0.0, f32::max);
+        for ((axis, b), (_, s)) in breeze.iter().zip(&strong) {
+            eprintln!(
+                "{name} {axis}: tip bends {:.2} mm (breeze), {:.2} mm (strong)",
+                b * 1e3,
+                s * 1e3
+            );
+        }
+        eprintln!(
+            "{name}: parts under side joints move off their frustum by {:.4} mm",
+            breeze_off.max(strong_off) * 1e3
+        );
+        assert!(
+            most(&strong) > 1e-3,
+            "{name}: no side axis bends by a millimetre in the strong breeze"
+        );
+        assert!(
+            most(&strong) > most(&breeze),
+            "{name}: strong not over breeze"
+        );
+        // A part rides rigidly on its side frustum: only f32 rounding moves it off the axis.
+        assert!(
+            breeze_off.max(strong_off) < 1e-4,
+            "{name}: a part leaves its axis"
+        );
+    }
+}
+
+#[test]
+fn flowers_on_bending_axes_are_drawn_where_the_sway_says() {
+    // `Sway::transform` of every flower (on a pedicel or a branch tip, riding a side axis's
+    // top joint) against its node in the file, at 0.5 s steps of the strong breeze.
+    use florigen::animation::fall::{self, FallSettings};
+    use florigen::animation::sway::Part;
+    for name in ["gardenia", "lily"] {
+        let t = table(name);
+        let geometry = plant::grow(&t, Resolution::default());
+        let result = fall::simulate(&t, &geometry, Beaufort::Strong, &FallSettings::default())
+            .expect("falls");
+        let asset = asset(name);
+        let data = asset.clip("fall_strong").expect("clip");
+        let mut worst = 0.0f64;
+        for k in 0..=((data.duration() / 0.5) as usize) {
+            let time = k as f64 * 0.5;
+            let world = Pose::at(&asset, Some(data), time as f32).world(&asset);
+            for (f, flower) in geometry.flowers.iter().enumerate() {
+                let drawn = result.sway.part_pose(Part::Flower(f), &flower.frame, time);
+                let node = world[asset.node(&flower.frame.name).expect("flower node")];
+                for v in [
+                    DVec3::ZERO,
+                    DVec3::X * 0.02,
+                    DVec3::Y * 0.02,
+                    DVec3::Z * 0.02,
+                ] {
+                    let ours = drawn.translation + drawn.rotation * (v * drawn.scale);
+                    let file = node.transform_point3(v.as_vec3()).as_dvec3();
+                    worst = worst.max((ours - file).length());
+                }
+            }
+        }
+        eprintln!("{name}: flowers {:.4} mm from Sway::part_pose", worst * 1e3);
+        assert!(worst < 1e-4, "{name}: {worst} m");
+    }
+}
+
+#[test]
+fn every_bundled_side_axis_stands_as_a_cantilever_of_its_own() {
+    // Each bending side axis's chain, with what grows on it, carries its load under gravity
+    // (a positive first mode: no buckling, which `Sway::simulate` would refuse).
+    use florigen::animation::sway::side_chains;
+    for name in ["gardenia", "lily", "orchid"] {
+        let t = table(name);
+        let geometry = plant::grow(&t, Resolution::default());
+        for (chain, _) in side_chains(&t, &geometry) {
+            let f = chain.natural_frequencies_hz().expect("stands")[0];
+            eprintln!(
+                "{name}: side axis from {:.3?} of {} loads: f1 {f:.2} Hz",
+                chain.joints[0],
+                chain.loads.len()
+            );
+            assert!(f.is_finite() && f > 0.0, "{name}: {f}");
+        }
+    }
+}

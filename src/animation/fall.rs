@@ -267,13 +267,17 @@ fn obstacles(
     };
     let mut capsules = chain(&plant.stem_axis, &|p| p);
     let mut links: Vec<Option<usize>> = (0..capsules.len()).map(Some).collect();
-    for (side, &link) in plant.axes.iter().zip(&anchors.axes) {
+    for (a, (side, &link)) in plant.axes.iter().zip(&anchors.axes).enumerate() {
         if side.placement.name.starts_with("petiole") {
             continue;
         }
         let shape = &plant.axis_shapes[side.shape].shape;
         capsules.extend(chain(&shape.path, &|p| side.placement.apply(p)));
-        links.resize(capsules.len(), link);
+        // A bending axis's segment k rides on its own link k.
+        match anchors.sides.iter().find(|s| s.axis == a) {
+            Some(bent) => links.extend((0..bent.links()).map(|k| Some(bent.first + k))),
+            None => links.resize(capsules.len(), link),
+        }
     }
     let r = table.flower.receptacle_radius_m;
     for (flower, &link) in plant.flowers.iter().zip(&anchors.flowers) {
@@ -1311,7 +1315,7 @@ pub const FOLLOW_TOLERANCE_M: f64 = 5e-4;
 /// to the release and reduced to [`FOLLOW_TOLERANCE_M`] at every vertex.
 fn attached_in_frame(result: &FallResult, petal: &PetalFall) -> Vec<(f64, DVec3, DQuat)> {
     let sway = &result.sway;
-    if !petal.held_apart || sway.record.is_none() {
+    if !petal.held_apart || !sway.moves(petal.link) {
         return petal.attached.clone();
     }
     let rest = &petal.flower_rest;
@@ -1395,7 +1399,7 @@ fn held_on_ground(
     let sway = &result.sway;
     let frame = |time: f64| petal.frame(sway, time);
     let start = frame(from_s);
-    if sway.record.is_none() || petal.held_apart {
+    if !sway.moves(petal.link) || petal.held_apart {
         let drifted = t + start.rotation.inverse() * petal.drift * (end_s - from_s);
         return vec![(end_s, drifted, r)];
     }

@@ -2,11 +2,13 @@
 //! (`physics::sway`) loaded by everything that rides on it, simulated in the same wind field as
 //! the petals, its joints `stem.joint.<j>` (one per frustum, at its base) animated by rotation.
 //!
-//! What rides on which joint: a part rides rigidly on the link of the stem it grows from (a leaf
-//! or pedicel on the frustum it leaves, a flower on its pedicel's, a branch's leaves and flowers
-//! on the branch's), so it stays exactly where the drawn stem is. The side axes do not bend by
-//! themselves (they ride as rigid parts; issue 12's slice b). Each leaf also flutters about its
-//! attachment (`physics::flutter`), driven by its link's motion and the same wind, baked as
+//! What rides on which joint: a part rides rigidly on the link it grows from (a leaf or pedicel
+//! on the stem's frustum it leaves, a flower on its pedicel's top link, a branch's leaves and
+//! flowers on the branch's links), so it stays exactly where the drawn axis is. Branches and
+//! pedicels bend as chains of their own (`physics::sway::side_chain`), base-excited by the stem
+//! link they grow from, their joints `<axis>.joint.<j>` children of that link's joint; links are
+//! numbered stem first, then each bending axis's ([`Anchors`]). Each leaf also flutters about
+//! its attachment (`physics::flutter`), driven by its link's motion and the same wind, baked as
 //! rotation keys of its node `leaf.<i>`. [`Sway::transform`] is where any part is drawn at a time:
 //! whatever needs the plant's parts where a client draws them (the fall's obstacles) asks it.
 //!
@@ -34,15 +36,66 @@ pub const SWAY_TOLERANCE_M: f64 = 1e-3;
 /// sub-millimetre motion).
 pub const SWAY_SAMPLE_S: f64 = 0.02;
 
-/// Which link of the main stem each part rides on; None for a part growing from the crown at
-/// the ground (a rosette's leaves and their petioles: a lotus leaf rises from the rhizome, not
-/// from the flower's peduncle), which the stem neither carries nor moves.
+/// Which link each part rides on, by link id: the main stem's links are 0 … n − 1, then each
+/// bending side axis's (branches and pedicels, [`bends`]) follow in turn ([`SideAnchor::first`]
+/// onwards, base first). None for a part growing from the crown at the ground (a rosette's
+/// leaves and their petioles: a lotus leaf rises from the rhizome, not from the flower's
+/// peduncle), which the stem neither carries nor moves.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Anchors {
     pub leaves: Vec<Option<usize>>,
-    /// Per `PlantGeometry::axes`.
+    /// Per `PlantGeometry::axes`: the link it rides on (a bending axis: the link its base
+    /// grows from; its own links carry what grows on it).
     pub axes: Vec<Option<usize>>,
     pub flowers: Vec<usize>,
+    /// The side axes that bend as chains of their own.
+    pub sides: Vec<SideAnchor>,
+    /// Links of the main stem.
+    pub main_links: usize,
+}
+
+/// A side axis that bends: a chain of its own on the link it grows from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SideAnchor {
+    /// Index into `PlantGeometry::axes`.
+    pub axis: usize,
+    /// The main stem's link its base grows from (None: from the ground).
+    pub parent: Option<usize>,
+    /// The link id of its first link.
+    pub first: usize,
+    /// Its frustums' centres at rest, plant frame, base first.
+    pub centres: Vec<DVec3>,
+}
+
+impl SideAnchor {
+    /// Its links.
+    pub fn links(&self) -> usize {
+        self.centres.len() - 1
+    }
+}
+
+impl Anchors {
+    /// The side axis (index into `sides`) and its own link for a link id, None for the main
+    /// stem's.
+    pub fn side_of(&self, link: usize) -> Option<(usize, usize)> {
+        let s = self.sides.iter().rposition(|side| side.first <= link)?;
+        Some((s, link - self.sides[s].first))
+    }
+
+    /// The main stem's link a link id rides on (itself, or the one its side axis grows from).
+    pub fn main_link(&self, link: usize) -> Option<usize> {
+        match self.side_of(link) {
+            None => Some(link),
+            Some((s, _)) => self.sides[s].parent,
+        }
+    }
+}
+
+/// Whether a side axis bends as a chain of its own: branches and pedicels do; a petiole does
+/// not (its bending is its leaf's flutter spring, `physics::flutter`'s petiole attachment: a
+/// chain would count that compliance twice).
+pub fn bends(side: &crate::geometry::plant::SideAxis) -> bool {
+    !side.placement.name.starts_with("petiole")
 }
 
 /// The link whose segment lies nearest to `p` (the upper one where two meet).
@@ -63,12 +116,36 @@ pub fn link_of(centres: &[DVec3], p: DVec3) -> usize {
 /// Where each part of the plant rides.
 pub fn anchors(table: &SpeciesTable, plant: &PlantGeometry) -> Anchors {
     let centres = &plant.stem_axis.centres;
-    let top = centres.len() - 2;
+    let main_links = centres.len() - 1;
+    let top = main_links - 1;
     let mut axes: Vec<Option<usize>> = plant
         .axes
         .iter()
         .map(|a| Some(link_of(centres, a.placement.translation)))
         .collect();
+    let mut sides: Vec<SideAnchor> = Vec::new();
+    let mut side_of_axis = vec![None; plant.axes.len()];
+    for (a, side) in plant.axes.iter().enumerate().filter(|(_, s)| bends(s)) {
+        let path = &plant.axis_shapes[side.shape].shape.path;
+        let first = sides.last().map_or(main_links, |s| s.first + s.links());
+        side_of_axis[a] = Some(sides.len());
+        sides.push(SideAnchor {
+            axis: a,
+            parent: axes[a],
+            first,
+            centres: path
+                .centres
+                .iter()
+                .map(|&c| side.placement.apply(c))
+                .collect(),
+        });
+    }
+    let on_side = |a: usize, p: Option<DVec3>| {
+        side_of_axis[a].map(|s: usize| {
+            let side = &sides[s];
+            side.first + p.map_or(side.links() - 1, |p| link_of(&side.centres, p))
+        })
+    };
     let rosette = table
         .leaves
         .arrangement
@@ -80,7 +157,7 @@ pub fn anchors(table: &SpeciesTable, plant: &PlantGeometry) -> Anchors {
         .map(|site| match site.parent {
             AxisRef::Stem if rosette && site.field == "leaves.arrangement" => None,
             AxisRef::Stem => Some(link_of(centres, site.attach)),
-            AxisRef::Side(a) => axes[a],
+            AxisRef::Side(a) => on_side(a, Some(site.attach)).or(axes[a]),
         })
         .collect();
     for (site, &link) in plant.leaf_sites.iter().zip(&leaves) {
@@ -92,8 +169,10 @@ pub fn anchors(table: &SpeciesTable, plant: &PlantGeometry) -> Anchors {
         .flowers
         .iter()
         .map(|f| match (f.pedicel, f.plan.site) {
-            (Some(p), _) => axes[p].unwrap_or(top),
-            (None, crate::species::FlowerSite::BranchTip(b)) => axes[b].unwrap_or(top),
+            (Some(p), _) => on_side(p, None).or(axes[p]).unwrap_or(top),
+            (None, crate::species::FlowerSite::BranchTip(b)) => {
+                on_side(b, None).or(axes[b]).unwrap_or(top)
+            }
             (None, _) => top,
         })
         .collect();
@@ -101,6 +180,8 @@ pub fn anchors(table: &SpeciesTable, plant: &PlantGeometry) -> Anchors {
         leaves,
         axes,
         flowers,
+        sides,
+        main_links,
     }
 }
 
@@ -126,21 +207,22 @@ fn plate(surface: &Surface, place: &Placement) -> (f64, DVec3, DVec3, f64) {
 /// A load and how far the part it stands for reaches from its point, m.
 type Rider = (Load, f64);
 
-/// The stem's chain with every part's mass and air load on the link it rides on: leaves as
-/// plates of their mature shape that reconfigure, flowers as bluff bodies of their open
-/// petals' silhouette across the wind (half their area projected on the plane normal to +X:
-/// the near and far sides of a flower overlap), side axes as stretches of stem.
-pub fn plant_chain(table: &SpeciesTable, plant: &PlantGeometry) -> (Chain, Vec<f64>) {
-    let axis = &plant.stem_axis;
-    let mut chain = sway::stem_chain(&axis.centres, &axis.radii, sway::STEM_YOUNGS_MODULUS_PA);
-    let anchors = anchors(table, plant);
-    let mut riders: Vec<Rider> = chain.loads.iter().map(|l| (*l, 0.0)).collect();
+/// Every leaf's and flower's mass and air load with the link id it rides on: leaves as plates
+/// of their mature shape that reconfigure, flowers as bluff bodies of their open petals'
+/// silhouette across the wind (half their area projected on the plane normal to +X: the near
+/// and far sides of a flower overlap). Each load's `link` is left 0 for its chain to set.
+fn part_riders(
+    table: &SpeciesTable,
+    plant: &PlantGeometry,
+    anchors: &Anchors,
+) -> Vec<(usize, Rider)> {
+    let mut riders = Vec::new();
     let leaf_shape = &plant.leaves.surfaces[1.min(plant.leaves.surfaces.len() - 1)];
     for (place, &link) in plant.leaves.placements.iter().zip(&anchors.leaves) {
         let Some(link) = link else { continue };
         let (area, normal, centroid, extent) = plate(leaf_shape, place);
         let load = Load {
-            link,
+            link: 0,
             point: centroid,
             mass: area * sway::LEAF_AREAL_DENSITY_KG_M2,
             drag: Drag::Plate {
@@ -149,7 +231,7 @@ pub fn plant_chain(table: &SpeciesTable, plant: &PlantGeometry) -> (Chain, Vec<f
                 reconfigures: true,
             },
         };
-        riders.push((load, extent));
+        riders.push((link, (load, extent)));
     }
     let sigma = table.flower.petal_areal_density_kg_m2;
     for (flower, &link) in plant.flowers.iter().zip(&anchors.flowers) {
@@ -176,15 +258,54 @@ pub fn plant_chain(table: &SpeciesTable, plant: &PlantGeometry) -> (Chain, Vec<f
             flower.frame.translation
         };
         let load = Load {
-            link,
+            link: 0,
             point,
             mass,
             drag: Drag::Bluff { area: frontal },
         };
-        riders.push((load, extent));
+        riders.push((link, (load, extent)));
+    }
+    riders
+}
+
+/// How far from each joint of `chain` the parts it carries (`riders`) reach, m (for the key
+/// tolerance).
+fn reach(chain: &Chain, riders: &[Rider]) -> Vec<f64> {
+    (0..chain.joints.len() - 1)
+        .map(|j| {
+            let c = chain.joints[j];
+            riders
+                .iter()
+                .filter(|(l, _)| l.link >= j)
+                .map(|(l, e)| (l.point - c).length() + e)
+                .chain([(chain.joints[chain.joints.len() - 1] - c).length()])
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// The stem's chain with every part's mass and air load on the main link it rides on (the
+/// parts of a bending side axis on the link that axis grows from: the side axis's dynamics do
+/// not push back on the stem), the side axes as stretches of stem; and each joint's reach.
+pub fn plant_chain(table: &SpeciesTable, plant: &PlantGeometry) -> (Chain, Vec<f64>) {
+    let axis = &plant.stem_axis;
+    let mut chain = sway::stem_chain(&axis.centres, &axis.radii, sway::STEM_YOUNGS_MODULUS_PA);
+    let anchors = anchors(table, plant);
+    let top = anchors.main_links - 1;
+    let mut riders: Vec<Rider> = chain.loads.iter().map(|l| (*l, 0.0)).collect();
+    for (link, (load, extent)) in part_riders(table, plant, &anchors) {
+        let is_leaf = matches!(load.drag, Drag::Plate { .. });
+        let main = match (anchors.main_link(link), is_leaf) {
+            (Some(main), _) => main,
+            (None, true) => continue,
+            (None, false) => top,
+        };
+        riders.push((Load { link: main, ..load }, extent));
     }
     for (side, &link) in plant.axes.iter().zip(&anchors.axes) {
-        let Some(link) = link else { continue };
+        let Some(link) = link.and_then(|l| anchors.main_link(l)) else {
+            continue;
+        };
         let path = &plant.axis_shapes[side.shape].shape.path;
         for k in 0..path.centres.len() - 1 {
             let (a, b) = (
@@ -206,19 +327,37 @@ pub fn plant_chain(table: &SpeciesTable, plant: &PlantGeometry) -> (Chain, Vec<f
         }
     }
     chain.loads = riders.iter().map(|(l, _)| *l).collect();
-    // How far from each joint the parts it carries reach (for the key tolerance).
-    let reach = (0..chain.joints.len() - 1)
-        .map(|j| {
-            let c = chain.joints[j];
-            riders
-                .iter()
-                .filter(|(l, _)| l.link >= j)
-                .map(|(l, e)| (l.point - c).length() + e)
-                .chain([(chain.joints[chain.joints.len() - 1] - c).length()])
-                .fold(0.0, f64::max)
-        })
-        .collect();
+    let reach = reach(&chain, &riders);
     (chain, reach)
+}
+
+/// Each bending side axis's own chain ([`sway::side_chain`], its frustums' radii as placed)
+/// with the leaves and flowers growing on it as its loads, and each joint's reach.
+pub fn side_chains(table: &SpeciesTable, plant: &PlantGeometry) -> Vec<(Chain, Vec<f64>)> {
+    let anchors = anchors(table, plant);
+    let parts = part_riders(table, plant, &anchors);
+    anchors
+        .sides
+        .iter()
+        .map(|side| {
+            let axis = &plant.axes[side.axis];
+            let path = &plant.axis_shapes[axis.shape].shape.path;
+            let radii: Vec<f64> = path
+                .radii
+                .iter()
+                .map(|r| r * axis.placement.scale)
+                .collect();
+            let mut chain = sway::side_chain(&side.centres, &radii, sway::STEM_YOUNGS_MODULUS_PA);
+            let mut riders: Vec<Rider> = chain.loads.iter().map(|l| (*l, 0.0)).collect();
+            riders.extend(parts.iter().filter_map(|&(link, (load, extent))| {
+                let own = link.checked_sub(side.first).filter(|&j| j < side.links())?;
+                Some((Load { link: own, ..load }, extent))
+            }));
+            chain.loads = riders.iter().map(|(l, _)| *l).collect();
+            let reach = reach(&chain, &riders);
+            (chain, reach)
+        })
+        .collect()
 }
 
 /// The written sway of one wind: per joint, its local rotation keys (the parent joint's frame;
@@ -240,8 +379,32 @@ pub struct Sway {
     pub anchors: Anchors,
     /// Per leaf (`PlantGeometry::leaves` order), its flutter.
     pub leaves: Vec<LeafSway>,
+    /// Per bending side axis (`anchors.sides` order), its own chain's sway.
+    pub sides: Vec<SideSway>,
     /// Link poses already worked out (see [`PoseCache`]).
     poses: PoseCache,
+}
+
+/// A bending side axis's sway as written: its joints `<axis>.joint.<j>` (one per frustum, at
+/// its base; joint 0 a child of the stem joint it grows from) turned relative to the link it
+/// grows from.
+#[derive(Clone, Debug)]
+pub struct SideSway {
+    /// Its node name (`branch.<b>`, `pedicel.<k>`).
+    pub name: String,
+    /// Rest positions of its joints and its tip, plant frame.
+    pub joints: Vec<DVec3>,
+    /// Per joint, key times and local rotations as a client reads them, and as handed to the
+    /// writer (as the main stem's).
+    pub keys: Vec<(Vec<f64>, Vec<DQuat>)>,
+    pub written: Vec<Vec<DQuat>>,
+    pub chain: Chain,
+    /// Its motion relative to the link it grows from; None where its bending never moves a
+    /// vertex by [`SWAY_TOLERANCE_M`] (then it has no tracks and rides rigidly).
+    pub record: Option<SwayRecord>,
+    /// The most its bending moves any vertex over the clip, m (an upper bound: every hinge's
+    /// largest turn times the reach of what it carries, summed).
+    pub peak_m: f64,
 }
 
 /// One leaf's flutter as written.
@@ -290,6 +453,8 @@ pub enum Part {
     Axis(usize),
     /// `PlantGeometry::flowers[k]`'s frame.
     Flower(usize),
+    /// A link by its id ([`Anchors`]): where anything riding on it rigidly is drawn.
+    Link(usize),
 }
 
 /// Link poses already worked out, by link and the bits of their clip time. A petal's frame is
@@ -340,6 +505,8 @@ impl Hasher for PoseHasher {
 pub enum PlantSwayError {
     #[error("stem: {0}; a stiffer or thicker stem (stem.segments radii), or stem.staked")]
     Chain(#[from] SwayError),
+    #[error("{axis}: {source}; a stiffer or thicker axis (its spec's radii)")]
+    Side { axis: String, source: SwayError },
     #[error(
         "leaf {leaf} ({field}): its attachment does not carry its weight (gravity's moment \
          exceeds its spring); a stiffer or thicker leaves.petiole"
@@ -376,11 +543,15 @@ impl Sway {
             ),
         };
         let anchors = anchors(table, plant);
+        let steps = (duration_s / sway::SWAY_STEP_S).ceil() as usize;
+        let sides = side_sways(table, plant, (&chain, record.as_ref()), &wind, duration_s)?;
         let context = LeafContext {
             chain: &chain,
             record: record.as_ref(),
             wind: &wind,
-            steps: (duration_s / sway::SWAY_STEP_S).ceil() as usize,
+            steps,
+            anchors: &anchors,
+            sides: &sides,
         };
         // Every stage's vertices, in a leaf's frame at unit scale.
         let unit_box = plant
@@ -413,6 +584,7 @@ impl Sway {
             record,
             anchors,
             leaves,
+            sides,
             poses: PoseCache::default(),
         })
     }
@@ -437,6 +609,7 @@ impl Sway {
             }
             Part::Axis(a) => (self.anchors.axes[a], Rigid::IDENTITY),
             Part::Flower(k) => (Some(self.anchors.flowers[k]), Rigid::IDENTITY),
+            Part::Link(j) => (Some(j), Rigid::IDENTITY),
         };
         let Some(j) = link else {
             return own;
@@ -444,7 +617,7 @@ impl Sway {
         let (at, rotation) = self.link_pose(j, t);
         Rigid {
             rotation: (rotation * own.rotation).normalize(),
-            translation: rotation * (own.translation - self.joints[j]) + at,
+            translation: rotation * (own.translation - self.rest_joint(j)) + at,
         }
     }
 
@@ -462,6 +635,26 @@ impl Sway {
     /// Joint j's local rotation at clip time t as a client interpolates its keys.
     pub fn local_rotation(&self, j: usize, t: f64) -> DQuat {
         interpolate(&self.keys[j], t)
+    }
+
+    /// The rest position of link `link`'s joint (a link id, [`Anchors`]), plant frame.
+    pub fn rest_joint(&self, link: usize) -> DVec3 {
+        match self.anchors.side_of(link) {
+            None => self.joints[link],
+            Some((s, j)) => self.sides[s].joints[j],
+        }
+    }
+
+    /// Whether link `link` (a link id) moves in this sway: the main stem's if it is not
+    /// staked, a side axis's if it bends by the key tolerance or the link it grows from moves.
+    pub fn moves(&self, link: usize) -> bool {
+        match self.anchors.side_of(link) {
+            None => self.record.is_some(),
+            Some((s, _)) => {
+                self.sides[s].record.is_some()
+                    || self.anchors.sides[s].parent.is_some_and(|p| self.moves(p))
+            }
+        }
     }
 
     /// The world pose of link j at clip time t: its joint's position and rotation.
@@ -482,22 +675,33 @@ impl Sway {
         pose
     }
 
-    /// [`Sway::link_pose`] worked out: the joints' local rotations composed up the chain.
+    /// [`Sway::link_pose`] worked out: the joints' local rotations composed up the chain (a
+    /// side axis's from the pose of the link it grows from).
     fn compose_pose(&self, j: usize, t: f64) -> (DVec3, DQuat) {
-        let (mut at, mut rotation) = (self.joints[0], DQuat::IDENTITY);
-        for i in 0..=j {
-            if i > 0 {
-                at += rotation * (self.joints[i] - self.joints[i - 1]);
+        let Some((s, j)) = self.anchors.side_of(j) else {
+            return compose(
+                &self.joints,
+                &self.keys,
+                j,
+                t,
+                (self.joints[0], DQuat::IDENTITY),
+            );
+        };
+        let side = &self.sides[s];
+        let base = match self.anchors.sides[s].parent {
+            Some(p) => {
+                let (at, rotation) = self.link_pose(p, t);
+                (at + rotation * (side.joints[0] - self.joints[p]), rotation)
             }
-            rotation = (rotation * self.local_rotation(i, t)).normalize();
-        }
-        (at, rotation)
+            None => (side.joints[0], DQuat::IDENTITY),
+        };
+        compose(&side.joints, &side.keys, j, t, base)
     }
 
     /// Where a point riding on link j (rest position p) is drawn at clip time t.
     pub fn place(&self, j: usize, p: DVec3, t: f64) -> DVec3 {
         let (at, rotation) = self.link_pose(j, t);
-        at + rotation * (p - self.joints[j])
+        at + rotation * (p - self.rest_joint(j))
     }
 
     /// A rest placement (plant frame) riding on link j, as drawn at clip time t.
@@ -505,7 +709,7 @@ impl Sway {
         let (at, rotation) = self.link_pose(j, t);
         Placement {
             name: rest.name.clone(),
-            translation: at + rotation * (rest.translation - self.joints[j]),
+            translation: at + rotation * (rest.translation - self.rest_joint(j)),
             rotation: (rotation * rest.rotation).normalize(),
             scale: rest.scale,
         }
@@ -514,13 +718,14 @@ impl Sway {
     /// Velocity of a point riding on link j (rest position p) at clip time t, m/s, and the
     /// link's angular velocity, rad/s (from the simulation; zero if still).
     pub fn velocity(&self, j: usize, p: DVec3, t: f64) -> (DVec3, DVec3) {
-        let Some(record) = &self.record else {
-            return (DVec3::ZERO, DVec3::ZERO);
-        };
-        let k = ((t / record.dt).round() as usize).min(record.rate.len() - 1);
-        let rate = &record.rate[k];
-        let v = self.chain.displacement(j, p, rate);
-        (v, DVec3::new(rate[2 * j], 0.0, rate[2 * j + 1]))
+        if let Some((s, own)) = self.anchors.side_of(j) {
+            let parent = self.anchors.sides[s].parent;
+            let (v, spin) = parent.map_or((DVec3::ZERO, DVec3::ZERO), |l| self.velocity(l, p, t));
+            let side = &self.sides[s];
+            let (dv, dspin) = chain_velocity(&side.chain, side.record.as_ref(), own, p, t);
+            return (v + dv, spin + dspin);
+        }
+        chain_velocity(&self.chain, self.record.as_ref(), j, p, t)
     }
 
     /// Ends the written sway at `end_s` (s from the fall clip's start; the clip's end): keys
@@ -531,6 +736,11 @@ impl Sway {
         self.poses.0.lock().expect("pose cache").clear();
         if self.record.is_some() {
             for (keys, written) in self.keys.iter_mut().zip(&mut self.written) {
+                cut_at(keys, written, end_s);
+            }
+        }
+        for side in self.sides.iter_mut().filter(|s| s.record.is_some()) {
+            for (keys, written) in side.keys.iter_mut().zip(&mut side.written) {
                 cut_at(keys, written, end_s);
             }
         }
@@ -551,6 +761,17 @@ impl Sway {
             .enumerate()
             .filter(|_| self.record.is_some())
             .map(|(j, ((times, _), written))| (crate::names::stem_joint(j), times, written));
+        let sides = self
+            .sides
+            .iter()
+            .filter(|side| side.record.is_some())
+            .flat_map(|side| {
+                side.keys
+                    .iter()
+                    .zip(&side.written)
+                    .enumerate()
+                    .map(|(j, ((times, _), w))| (crate::names::axis_joint(&side.name, j), times, w))
+            });
         let leaves = self
             .leaves
             .iter()
@@ -558,6 +779,7 @@ impl Sway {
             .filter(|(_, l)| !l.keys.0.is_empty())
             .map(|(i, l)| (crate::names::leaf(i), &l.keys.0, &l.written));
         joints
+            .chain(sides)
             .chain(leaves)
             .map(|(target, times, written)| rotation_track(target, times, written, offset_s))
             .collect()
@@ -679,43 +901,76 @@ fn reduced(
     ((times, read), kept.iter().map(|&k| local[k]).collect())
 }
 
-/// What every leaf's flutter in one wind shares: the stem it rides on and the air.
+/// What link `link` of `chain` does at each step (relative to the chain's base) at a point
+/// (rest) `attach` riding on it: still without a record or a link.
+fn chain_base<'a>(
+    chain: &'a Chain,
+    record: Option<&'a SwayRecord>,
+    link: Option<usize>,
+    attach: DVec3,
+) -> impl Fn(usize) -> Base + 'a {
+    let jacobian = match (record, link) {
+        (Some(_), Some(j)) => chain.jacobian(j, attach),
+        _ => Vec::new(),
+    };
+    let dt = sway::SWAY_STEP_S;
+    move |n| {
+        let (Some(record), Some(j)) = (record, link) else {
+            return Base::STILL;
+        };
+        let n = n.min(record.rate.len() - 1);
+        let (rate, before) = (&record.rate[n], &record.rate[n.saturating_sub(1)]);
+        let at = |i: usize| (rate[i], (rate[i] - before[i]) / dt);
+        let (mut velocity, mut acceleration) = (DVec3::ZERO, DVec3::ZERO);
+        for &(i, lever) in &jacobian {
+            let (v, a) = at(i);
+            velocity += lever * v;
+            acceleration += lever * a;
+        }
+        let ((wx, ax), (wz, az)) = (at(2 * j), at(2 * j + 1));
+        Base {
+            rotation: record.rotation(n, j),
+            velocity,
+            acceleration,
+            spin: sway::rotation_vector(&record.axes, &[wx, wz], 0),
+            angular_acceleration: sway::rotation_vector(&record.axes, &[ax, az], 0),
+        }
+    }
+}
+
+/// What every leaf's flutter in one wind shares: the stem and side axes it rides on and the
+/// air.
 struct LeafContext<'a> {
     chain: &'a Chain,
     record: Option<&'a SwayRecord>,
     wind: &'a Wind,
     /// Steps of the sway (the record's, or as many for a still stem).
     steps: usize,
+    anchors: &'a Anchors,
+    sides: &'a [SideSway],
 }
 
 impl LeafContext<'_> {
-    /// What link `link` does at each step at a point (rest) `attach` riding on it.
+    /// What link `link` (a link id) does at each step at a point (rest) `attach` riding on
+    /// it: on a side axis, the stem link it grows from carrying the point rigidly plus the
+    /// side axis's own bending (small motions add).
     fn base(&self, link: Option<usize>, attach: DVec3) -> impl Fn(usize) -> Base + '_ {
-        let jacobian = match (self.record, link) {
-            (Some(_), Some(j)) => self.chain.jacobian(j, attach),
-            _ => Vec::new(),
-        };
-        let dt = sway::SWAY_STEP_S;
+        let main = link.and_then(|l| self.anchors.main_link(l));
+        let parent = chain_base(self.chain, self.record, main, attach);
+        let own = link.and_then(|l| self.anchors.side_of(l)).map(|(s, j)| {
+            let side = &self.sides[s];
+            chain_base(&side.chain, side.record.as_ref(), Some(j), attach)
+        });
         move |n| {
-            let (Some(record), Some(j)) = (self.record, link) else {
-                return Base::STILL;
-            };
-            let n = n.min(record.rate.len() - 1);
-            let (rate, before) = (&record.rate[n], &record.rate[n.saturating_sub(1)]);
-            let at = |i: usize| (rate[i], (rate[i] - before[i]) / dt);
-            let (mut velocity, mut acceleration) = (DVec3::ZERO, DVec3::ZERO);
-            for &(i, lever) in &jacobian {
-                let (v, a) = at(i);
-                velocity += lever * v;
-                acceleration += lever * a;
-            }
-            let ((wx, ax), (wz, az)) = (at(2 * j), at(2 * j + 1));
+            let p = parent(n);
+            let Some(own) = &own else { return p };
+            let o = own(n);
             Base {
-                rotation: record.rotation(n, j),
-                velocity,
-                acceleration,
-                spin: DVec3::new(wx, 0.0, wz),
-                angular_acceleration: DVec3::new(ax, 0.0, az),
+                rotation: (p.rotation * o.rotation).normalize(),
+                velocity: p.velocity + o.velocity,
+                acceleration: p.acceleration + o.acceleration,
+                spin: p.spin + o.spin,
+                angular_acceleration: p.angular_acceleration + o.angular_acceleration,
             }
         }
     }
@@ -854,6 +1109,119 @@ fn petiole_attachment(plant: &PlantGeometry, petiole: usize) -> Attachment {
         axis: (at(n - 1) - at(n - 2)).normalize_or(DVec3::Y),
         bending: 1.0 / compliance.max(1e-300),
     }
+}
+
+/// Link `j`'s pose at clip time t of a chain with rest joints `joints` and local rotation
+/// `keys`, its first joint at `base` (position, rotation).
+fn compose(
+    joints: &[DVec3],
+    keys: &[(Vec<f64>, Vec<DQuat>)],
+    j: usize,
+    t: f64,
+    (mut at, mut rotation): (DVec3, DQuat),
+) -> (DVec3, DQuat) {
+    for i in 0..=j {
+        if i > 0 {
+            at += rotation * (joints[i] - joints[i - 1]);
+        }
+        rotation = (rotation * interpolate(&keys[i], t)).normalize();
+    }
+    (at, rotation)
+}
+
+/// Velocity of a point riding on link j (rest position p) of a chain at clip time t, m/s, and
+/// the link's angular velocity, rad/s, relative to the chain's base (zero if still).
+fn chain_velocity(
+    chain: &Chain,
+    record: Option<&SwayRecord>,
+    j: usize,
+    p: DVec3,
+    t: f64,
+) -> (DVec3, DVec3) {
+    let Some(record) = record else {
+        return (DVec3::ZERO, DVec3::ZERO);
+    };
+    let k = ((t / record.dt).round() as usize).min(record.rate.len() - 1);
+    let rate = &record.rate[k];
+    let v = chain.displacement(j, p, rate);
+    (v, sway::rotation_vector(&record.axes, rate, j))
+}
+
+/// The most a chain's bending moves any vertex it carries over its record, m: at every step,
+/// each hinge's turn (relative to the link below) times the reach of what it carries, summed
+/// up the chain (an upper bound of the linear motion).
+fn peak_motion(record: &SwayRecord, reach: &[f64]) -> f64 {
+    record
+        .q
+        .iter()
+        .map(|q| {
+            (0..reach.len())
+                .map(|j| {
+                    let own = sway::rotation_vector(&record.axes, q, j);
+                    let below = match j {
+                        0 => DVec3::ZERO,
+                        _ => sway::rotation_vector(&record.axes, q, j - 1),
+                    };
+                    (own - below).length() * reach[j]
+                })
+                .sum::<f64>()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Every bending side axis's sway in `wind`, each on the link it grows from (`main`: the
+/// stem's chain and record): its keys reduced as the stem's, none where its bending never
+/// moves a vertex by [`SWAY_TOLERANCE_M`].
+fn side_sways(
+    table: &SpeciesTable,
+    plant: &PlantGeometry,
+    (chain, record): (&Chain, Option<&SwayRecord>),
+    wind: &Wind,
+    duration_s: f64,
+) -> Result<Vec<SideSway>, PlantSwayError> {
+    let anchors = anchors(table, plant);
+    side_chains(table, plant)
+        .into_iter()
+        .zip(&anchors.sides)
+        .map(|((side_chain, reach), anchor)| {
+            let name = plant.axes[anchor.axis].placement.name.clone();
+            let attach = anchor.centres[0];
+            let motion = chain_base(chain, record, anchor.parent, attach);
+            let carrier = sway::Carrier {
+                attach,
+                motion: &motion,
+            };
+            let carried = (record.is_some() && anchor.parent.is_some()).then_some(&carrier);
+            let simulated =
+                side_chain
+                    .simulate_on(wind, duration_s, carried)
+                    .map_err(|source| PlantSwayError::Side {
+                        axis: name.clone(),
+                        source,
+                    })?;
+            let peak_m = peak_motion(&simulated, &reach);
+            let links = reach.len();
+            let (record, (keys, written)) = if peak_m < SWAY_TOLERANCE_M {
+                let still = (
+                    vec![(vec![0.0], vec![DQuat::IDENTITY]); links],
+                    vec![vec![DQuat::IDENTITY]; links],
+                );
+                (None, still)
+            } else {
+                let keys = joint_keys(&simulated, &reach);
+                (Some(simulated), keys)
+            };
+            Ok(SideSway {
+                name,
+                joints: side_chain.joints.clone(),
+                keys,
+                written,
+                chain: side_chain,
+                record,
+                peak_m,
+            })
+        })
+        .collect()
 }
 
 /// The wind the petals fall in (fall.rs): the same seed and turbulence scales, so that stem and

@@ -1,5 +1,6 @@
-//! The main stem's sway in the wind: the five frustums as a chain of rigid links hinged at the
-//! frustum joints, each hinge a rotational spring matched to the beam's bending stiffness EI,
+//! The sway of the plant's axes in the wind (the main stem, and each branch and pedicel as a
+//! chain of its own on the link it grows from, [`side_chain`], [`Chain::simulate_on`]): the
+//! five frustums as a chain of rigid links hinged at the frustum joints, each hinge a rotational spring matched to the beam's bending stiffness EI,
 //! loaded by gravity (P-Delta) and by the drag of the stem, the leaves and the flower heads on
 //! their velocity relative to the air (the same wind field as the petals, `wind`).
 //!
@@ -18,6 +19,7 @@
 //! the previous step, which is stable while the drag's relaxation rate times the step stays
 //! well below 2 (at most ~0.2 here).
 
+use super::flutter::Base;
 use super::{Wind, AIR_DENSITY, GRAVITY};
 use glam::{DQuat, DVec3};
 
@@ -102,6 +104,10 @@ pub struct Chain {
     pub damping_ratio: f64,
     /// Gravity, m/s² ([`GRAVITY`]; 0 to compare with the beam formulas, which have none).
     pub gravity: f64,
+    /// The two world axes every link's rotations are about ([`STEM_AXES`] for the main stem;
+    /// for a side axis two unit vectors across its chord, [`bending_axes`]): the bending
+    /// planes. A rotation about the chord itself would be torsion, which the chain leaves out.
+    pub axes: [DVec3; 2],
 }
 
 /// Dense square matrix, row-major.
@@ -227,8 +233,31 @@ pub enum SwayError {
     Buckles,
 }
 
-/// The two rotation axes of every link's degrees of freedom.
-const AXES: [DVec3; 2] = [DVec3::X, DVec3::Z];
+/// The main stem's rotation axes: world X and Z (a near-vertical stem bends about both).
+pub const STEM_AXES: [DVec3; 2] = [DVec3::X, DVec3::Z];
+
+/// Two orthonormal axes across a chord from `base` to `tip` (the planes a side axis bends in):
+/// the horizontal one first (Y × chord), then chord × it; X and Z for a vertical chord.
+pub fn bending_axes(base: DVec3, tip: DVec3) -> [DVec3; 2] {
+    let chord = (tip - base).normalize_or(DVec3::Y);
+    let across = DVec3::Y.cross(chord);
+    if across.length() < 1e-6 {
+        return STEM_AXES;
+    }
+    let first = across.normalize();
+    [first, chord.cross(first).normalize()]
+}
+
+/// The rotation vector of `link` for degrees of freedom `q` about `axes`.
+pub fn rotation_vector(axes: &[DVec3; 2], q: &[f64], link: usize) -> DVec3 {
+    let (a, b) = (q[2 * link], q[2 * link + 1]);
+    if *axes == STEM_AXES {
+        // Built as before the axes were a field, so the main stem's keys keep their bits
+        // (X·a + Z·b would give a −0 where a and b are both negative).
+        return DVec3::new(a, 0.0, b);
+    }
+    axes[0] * a + axes[1] * b
+}
 
 impl Chain {
     /// Degrees of freedom: two per link.
@@ -246,7 +275,7 @@ impl Chain {
             } else {
                 p - self.joints[i]
             };
-            for (a, axis) in AXES.iter().enumerate() {
+            for (a, axis) in self.axes.iter().enumerate() {
                 out.push((2 * i + a, axis.cross(lever)));
             }
         }
@@ -268,8 +297,11 @@ impl Chain {
     }
 
     /// Stiffness: the hinge springs on the relative rotation of neighbouring links, less
-    /// gravity's geometric stiffness (a load h above a hinge it hangs on adds −m g h: the
-    /// second-order drop of a tilted link, ½ φ × (φ × r)).
+    /// gravity's geometric stiffness (the second-order drop of a tilted link, ½ φ × (φ × r),
+    /// whose height is ½[φ_y (φ·r) − r_y |φ|²]: about horizontal axes, a load h above a hinge
+    /// it hangs on adds −m g h; about an axis with a vertical part, as a side axis's, the first
+    /// term adds m g (a_y (b·r) + b_y (a·r))/2, which makes a horizontal branch's geometric
+    /// stiffness vanish as it should).
     pub fn stiffness_matrix(&self) -> Matrix {
         let mut k = Matrix::zeros(self.dofs());
         for (h, &kh) in self.stiffness.iter().enumerate() {
@@ -294,6 +326,18 @@ impl Chain {
                 let rise = top.y - self.joints[i].y;
                 for a in 0..2 {
                     k.add(2 * i + a, 2 * i + a, -load.mass * self.gravity * rise);
+                }
+                if self.axes.iter().all(|e| e.y == 0.0) {
+                    continue;
+                }
+                let r = top - self.joints[i];
+                let weight = load.mass * self.gravity;
+                for a in 0..2 {
+                    for b in 0..2 {
+                        let (ea, eb) = (self.axes[a], self.axes[b]);
+                        let v = 0.5 * weight * (ea.y * eb.dot(r) + eb.y * ea.dot(r));
+                        k.add(2 * i + a, 2 * i + b, v);
+                    }
                 }
             }
         }
@@ -396,6 +440,13 @@ pub fn air_force(drag: &Drag, w: DVec3, v: DVec3) -> DVec3 {
     }
 }
 
+/// The moving base a side axis grows from: its attachment point at rest (world, m) and what
+/// the parent link does there at each step (the parent's record, same step).
+pub struct Carrier<'a> {
+    pub attach: DVec3,
+    pub motion: &'a dyn Fn(usize) -> Base,
+}
+
 /// The chain's motion, sampled every [`SWAY_STEP_S`] from t = 0.
 #[derive(Clone, Debug)]
 pub struct SwayRecord {
@@ -404,6 +455,8 @@ pub struct SwayRecord {
     pub q: Vec<Vec<f64>>,
     /// Their rates, rad/s.
     pub rate: Vec<Vec<f64>>,
+    /// The axes the rotations are about (the chain's).
+    pub axes: [DVec3; 2],
     /// The wind at every load's rest point every [`WIND_SPAN_STEPS`] steps from t = 0 (what
     /// the steps between interpolate), m/s: the leaves riding on the chain flutter in it.
     pub span_winds: Vec<Vec<DVec3>>,
@@ -412,8 +465,7 @@ pub struct SwayRecord {
 impl SwayRecord {
     /// World rotation of `link` at sample `k`: the exact rotation of its rotation vector.
     pub fn rotation(&self, k: usize, link: usize) -> DQuat {
-        let q = &self.q[k];
-        DQuat::from_scaled_axis(DVec3::new(q[2 * link], 0.0, q[2 * link + 1]))
+        DQuat::from_scaled_axis(rotation_vector(&self.axes, &self.q[k], link))
     }
 }
 
@@ -422,6 +474,21 @@ impl Chain {
     /// at rest (so the clip opens in the wind, not with a jolt). The wind is sampled at each
     /// load's rest point: the stem moves centimetres, the eddies span metres.
     pub fn simulate(&self, wind: &Wind, duration_s: f64) -> Result<SwayRecord, SwayError> {
+        self.simulate_on(wind, duration_s, None)
+    }
+
+    /// [`Chain::simulate`] on a moving base (`carrier`: a side axis on the link it grows
+    /// from), or a fixed one (None). The degrees of freedom are then the links' rotations
+    /// relative to the base link, so the hinge springs are the fixed chain's: the base's rigid
+    /// motion enters as d'Alembert's force −m a_b on every load and as the air's velocity
+    /// relative to the moving point, v_b + J q̇ (one-way: the side axis does not push back on
+    /// its parent beyond the static mass and drag the parent's chain carries for it).
+    pub fn simulate_on(
+        &self,
+        wind: &Wind,
+        duration_s: f64,
+        carrier: Option<&Carrier>,
+    ) -> Result<SwayRecord, SwayError> {
         let dt = SWAY_STEP_S;
         let (m, k) = (self.mass_matrix(), self.stiffness_matrix());
         let c = self.rayleigh(&m, &k)?;
@@ -452,11 +519,21 @@ impl Chain {
         // The wind at every load, evaluated every WIND_SPAN_STEPS steps and interpolated.
         let winds_at =
             |t: f64| -> Vec<DVec3> { self.loads.iter().map(|l| wind.at(l.point, t)).collect() };
-        let forces_at = |winds: &[DVec3], rate: &[f64]| -> Vec<f64> {
+        let forces_at = |winds: &[DVec3], rate: &[f64], n: usize| -> Vec<f64> {
             let mut f = vec![0.0; rate.len()];
+            let base = carrier.map(|c| (c.attach, (c.motion)(n)));
             for ((load, jac), w) in self.loads.iter().zip(&jacobians).zip(winds) {
-                let v: DVec3 = jac.iter().map(|&(i, j)| j * rate[i]).sum();
-                let force = air_force(&load.drag, *w, v);
+                let mut v: DVec3 = jac.iter().map(|&(i, j)| j * rate[i]).sum();
+                let mut force = DVec3::ZERO;
+                if let Some((attach, b)) = base {
+                    let arm = load.point - attach;
+                    v += b.velocity + b.spin.cross(arm);
+                    force = -load.mass * (b.acceleration + b.angular_acceleration.cross(arm));
+                }
+                let force = match base {
+                    Some(_) => force + air_force(&load.drag, *w, v),
+                    None => air_force(&load.drag, *w, v),
+                };
                 for &(i, j) in jac {
                     f[i] += j.dot(force);
                 }
@@ -464,7 +541,7 @@ impl Chain {
             f
         };
         let mut span = (winds_at(0.0), winds_at(WIND_SPAN_STEPS as f64 * dt));
-        let f0 = forces_at(&span.0, &rate);
+        let f0 = forces_at(&span.0, &rate, 0);
         let kq = k.mul(&q);
         let mut acc = solve(
             &lm,
@@ -475,6 +552,7 @@ impl Chain {
             dt,
             q: vec![q.clone()],
             rate: vec![rate.clone()],
+            axes: self.axes,
             span_winds: vec![span.0.clone(), span.1.clone()],
         };
         let mut winds = span.0.clone();
@@ -489,7 +567,7 @@ impl Chain {
             for (w, (a, b)) in winds.iter_mut().zip(span.0.iter().zip(&span.1)) {
                 *w = a.lerp(*b, s);
             }
-            let f = forces_at(&winds, &rate);
+            let f = forces_at(&winds, &rate, n);
             let a0 = 4.0 / (dt * dt);
             let mass_part: Vec<f64> = (0..q.len())
                 .map(|i| a0 * q[i] + 4.0 / dt * rate[i] + acc[i])
@@ -594,7 +672,17 @@ pub fn stem_chain(centres: &[DVec3], radii: &[f64], youngs_pa: f64) -> Chain {
         loads,
         damping_ratio: STEM_DAMPING_RATIO,
         gravity: GRAVITY,
+        axes: STEM_AXES,
     }
+}
+
+/// The chain of a side axis (a branch or pedicel; `centres` and `radii` in the plant's frame,
+/// base first): the main stem's ([`stem_chain`]), bending across its chord ([`bending_axes`]).
+/// Its base hinge is clamped to the link it grows from ([`Chain::simulate_on`]).
+pub fn side_chain(centres: &[DVec3], radii: &[f64], youngs_pa: f64) -> Chain {
+    let mut chain = stem_chain(centres, radii, youngs_pa);
+    chain.axes = bending_axes(centres[0], centres[centres.len() - 1]);
+    chain
 }
 
 #[cfg(test)]
@@ -691,6 +779,115 @@ mod tests {
         assert!((ratio / 0.5f64.sqrt() - 1.0).abs() < 0.05, "{ratio}");
         chain.gravity = GRAVITY * 2.5;
         assert_eq!(chain.natural_frequencies_hz(), Err(SwayError::Buckles));
+    }
+
+    /// A straight side axis of five links, radius r, from `base` along `direction`.
+    fn side_rod(base: DVec3, direction: DVec3, length: f64, radius: f64) -> Chain {
+        let d = direction.normalize();
+        let centres: Vec<DVec3> = (0..=5)
+            .map(|k| base + d * length * k as f64 / 5.0)
+            .collect();
+        side_chain(&centres, &[radius; 6], STEM_YOUNGS_MODULUS_PA)
+    }
+
+    #[test]
+    fn an_inclined_side_axis_bends_as_the_cantilever_formula_says_in_both_planes() {
+        let (length, radius, force) = (0.3, 0.0015, 0.002);
+        let (base, direction) = (DVec3::new(0.02, 0.4, -0.01), DVec3::new(1.0, 0.8, 0.5));
+        let mut chain = side_rod(base, direction, length, radius);
+        chain.gravity = 0.0;
+        let tip = base + direction.normalize() * length;
+        chain.loads.push(Load {
+            link: 4,
+            point: tip,
+            mass: 0.0,
+            drag: Drag::Bluff { area: 0.0 },
+        });
+        // δ = PL³/(3EI) (physics-references.md §7), whichever way across the axis it pushes.
+        let beam = force * length.powi(3) / (3.0 * ei(radius));
+        for across in chain.axes {
+            let mut forces = vec![DVec3::ZERO; chain.loads.len()];
+            *forces.last_mut().unwrap() = across * force;
+            let q = chain.static_response(&forces).unwrap();
+            let moved = chain.displacement(4, tip, &q);
+            let along = moved.dot(across);
+            eprintln!("side axis tip deflection {along:.6} m, beam formula {beam:.6} m");
+            assert!((along / beam - 1.0).abs() < 0.05, "{along} vs {beam}");
+            assert!(moved.dot(direction.normalize()).abs() < 1e-9 * beam.max(1e-300) + 1e-12);
+        }
+    }
+
+    #[test]
+    fn an_inclined_side_axis_has_the_cantilevers_frequency_and_feels_gravity_along_it() {
+        let (length, radius) = (0.3, 0.0015);
+        // 60° from the vertical, in the XZ-diagonal plane.
+        let direction = DVec3::new(0.75f64.sqrt(), 0.5, 0.0);
+        let mut chain = side_rod(DVec3::new(0.0, 0.5, 0.0), direction, length, radius);
+        chain.gravity = 0.0;
+        let f1 = chain.natural_frequencies_hz().unwrap()[0];
+        let per_length = STEM_DENSITY_KG_M3 * std::f64::consts::PI * radius * radius;
+        let beam = 1.875f64.powi(2) / std::f64::consts::TAU
+            * (ei(radius) / (per_length * length.powi(4))).sqrt();
+        eprintln!("side axis f1 {f1:.4} Hz, beam {beam:.4} Hz");
+        assert!((f1 / beam - 1.0).abs() < 0.05, "{f1} vs {beam}");
+        // A vertical tip weight P compresses the axis by P cos 60° = P/2: at P = P_cr (the
+        // upright cantilever's buckling load) its frequencies fall by √(1 − ½) in both planes.
+        let p_cr = std::f64::consts::PI.powi(2) * ei(radius) / (4.0 * length * length);
+        let tip = p_cr / GRAVITY;
+        for load in chain.loads.iter_mut() {
+            load.mass *= 1e-3;
+        }
+        chain.loads.push(Load {
+            link: 4,
+            point: chain.joints[5],
+            mass: tip,
+            drag: Drag::Bluff { area: 0.0 },
+        });
+        let without = chain.natural_frequencies_hz().unwrap();
+        chain.gravity = GRAVITY;
+        let with = chain.natural_frequencies_hz().unwrap();
+        for plane in 0..2 {
+            let ratio = with[plane] / without[plane];
+            eprintln!(
+                "plane {plane}: frequency ratio {ratio:.4} (≈ {:.4})",
+                0.5f64.sqrt()
+            );
+            assert!((ratio / 0.5f64.sqrt() - 1.0).abs() < 0.05, "{ratio}");
+        }
+    }
+
+    #[test]
+    fn a_side_axis_on_an_accelerating_base_settles_at_the_uniform_load_deflection() {
+        // A horizontal axis on a base accelerating steadily at a across it feels d'Alembert's
+        // uniform load w = m′a: its tip settles at wL⁴/(8EI) against the base (physics-references.md
+        // §7's cantilever under a uniform load), once the 5 % damping has let the start ring out.
+        let (length, radius, accel) = (0.3, 0.0015, 2.0);
+        let mut chain = side_rod(DVec3::new(0.0, 0.4, 0.0), DVec3::X, length, radius);
+        chain.gravity = 0.0;
+        for load in chain.loads.iter_mut() {
+            if let Drag::Cylinder { frontal_area, .. } = &mut load.drag {
+                *frontal_area = 0.0;
+            }
+        }
+        let across = DVec3::Z;
+        let motion = |_: usize| Base {
+            acceleration: across * accel,
+            ..Base::STILL
+        };
+        let carrier = Carrier {
+            attach: chain.joints[0],
+            motion: &motion,
+        };
+        let f1 = chain.natural_frequencies_hz().unwrap()[0];
+        let settle = 12.0 / (STEM_DAMPING_RATIO * std::f64::consts::TAU * f1);
+        let wind = Wind::at_reference_height(super::super::Beaufort::Calm, 1, 0.4);
+        let record = chain.simulate_on(&wind, settle, Some(&carrier)).unwrap();
+        let q = record.q.last().unwrap();
+        let tip = chain.displacement(4, chain.joints[5], q).dot(across);
+        let per_length = STEM_DENSITY_KG_M3 * std::f64::consts::PI * radius * radius;
+        let beam = -per_length * accel * length.powi(4) / (8.0 * ei(radius));
+        eprintln!("settled tip {tip:.6} m, wL⁴/8EI {beam:.6} m after {settle:.1} s");
+        assert!((tip / beam - 1.0).abs() < 0.05, "{tip} vs {beam}");
     }
 
     #[test]
