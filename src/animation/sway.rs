@@ -659,7 +659,7 @@ impl Sway {
 
     /// The world pose of link j at clip time t: its joint's position and rotation.
     pub fn link_pose(&self, j: usize, t: f64) -> (DVec3, DQuat) {
-        if self.record.is_none() {
+        if self.record.is_none() && self.sides.iter().all(|s| s.record.is_none()) {
             return self.compose_pose(j, t);
         }
         let key = (j, t.to_bits());
@@ -1169,6 +1169,58 @@ fn peak_motion(record: &SwayRecord, reach: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The wind at each load of a side chain every [`sway::WIND_SPAN_STEPS`] steps: a stretch of
+/// the axis takes its link's midpoint's (the field's eddies span metres, a link centimetres),
+/// and where the stem's chain samples that very point (it carries the stretch there, and the
+/// leaves and flowers at their own points) its samples are taken; the rest are sampled once
+/// per distinct point.
+fn side_winds(
+    side: &Chain,
+    (chain, record): (&Chain, Option<&SwayRecord>),
+    wind: &Wind,
+    duration_s: f64,
+) -> Vec<Vec<DVec3>> {
+    let spans = (duration_s / sway::SWAY_STEP_S).ceil() as usize / sway::WIND_SPAN_STEPS + 2;
+    let targets: Vec<DVec3> = side
+        .loads
+        .iter()
+        .map(|l| match l.drag {
+            Drag::Cylinder { .. } => side.joints[l.link].lerp(side.joints[l.link + 1], 0.5),
+            _ => l.point,
+        })
+        .collect();
+    let mut points: Vec<DVec3> = Vec::new();
+    let source: Vec<Result<usize, usize>> = targets
+        .iter()
+        .map(|&p| {
+            let on_stem = record.and(chain.loads.iter().position(|m| m.point == p));
+            on_stem.ok_or_else(|| match points.iter().position(|&q| q == p) {
+                Some(i) => i,
+                None => {
+                    points.push(p);
+                    points.len() - 1
+                }
+            })
+        })
+        .collect();
+    (0..spans)
+        .map(|s| {
+            let t = (s * sway::WIND_SPAN_STEPS) as f64 * sway::SWAY_STEP_S;
+            let sampled: Vec<DVec3> = points.iter().map(|&p| wind.at(p, t)).collect();
+            source
+                .iter()
+                .zip(&targets)
+                .map(|(src, &p)| match (src, record) {
+                    (Ok(i), Some(r)) => r.span_winds[s.min(r.span_winds.len() - 1)][*i],
+                    (Err(i), _) => sampled[*i],
+                    // (An index into the stem's loads comes only with its record.)
+                    (Ok(_), None) => wind.at(p, t),
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Every bending side axis's sway in `wind`, each on the link it grows from (`main`: the
 /// stem's chain and record): its keys reduced as the stem's, none where its bending never
 /// moves a vertex by [`SWAY_TOLERANCE_M`].
@@ -1187,18 +1239,18 @@ fn side_sways(
             let name = plant.axes[anchor.axis].placement.name.clone();
             let attach = anchor.centres[0];
             let motion = chain_base(chain, record, anchor.parent, attach);
+            let winds = side_winds(&side_chain, (chain, record), wind, duration_s);
             let carrier = sway::Carrier {
                 attach,
                 motion: &motion,
+                winds: Some(&winds),
             };
-            let carried = (record.is_some() && anchor.parent.is_some()).then_some(&carrier);
-            let simulated =
-                side_chain
-                    .simulate_on(wind, duration_s, carried)
-                    .map_err(|source| PlantSwayError::Side {
-                        axis: name.clone(),
-                        source,
-                    })?;
+            let simulated = side_chain
+                .simulate_on(wind, duration_s, Some(&carrier))
+                .map_err(|source| PlantSwayError::Side {
+                    axis: name.clone(),
+                    source,
+                })?;
             let peak_m = peak_motion(&simulated, &reach);
             let links = reach.len();
             let (record, (keys, written)) = if peak_m < SWAY_TOLERANCE_M {

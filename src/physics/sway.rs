@@ -445,6 +445,10 @@ pub fn air_force(drag: &Drag, w: DVec3, v: DVec3) -> DVec3 {
 pub struct Carrier<'a> {
     pub attach: DVec3,
     pub motion: &'a dyn Fn(usize) -> Base,
+    /// The wind at every load of the carried chain every [`WIND_SPAN_STEPS`] steps from t = 0
+    /// (as [`SwayRecord::span_winds`]), where the caller has it already (the parent's samples
+    /// at the same points); None: sampled at the loads.
+    pub winds: Option<&'a [Vec<DVec3>]>,
 }
 
 /// The chain's motion, sampled every [`SWAY_STEP_S`] from t = 0.
@@ -517,8 +521,18 @@ impl Chain {
             .map(|l| self.jacobian(l.link, l.point))
             .collect();
         // The wind at every load, evaluated every WIND_SPAN_STEPS steps and interpolated.
-        let winds_at =
-            |t: f64| -> Vec<DVec3> { self.loads.iter().map(|l| wind.at(l.point, t)).collect() };
+        // The wind at every load at span s (time s · WIND_SPAN_STEPS · dt): sampled here, or
+        // taken from the carrier's samples.
+        let sampled = carrier.and_then(|c| c.winds);
+        let winds_at = |s: usize| -> Vec<DVec3> {
+            match sampled {
+                Some(spans) => spans[s.min(spans.len() - 1)].clone(),
+                None => {
+                    let t = (s * WIND_SPAN_STEPS) as f64 * dt;
+                    self.loads.iter().map(|l| wind.at(l.point, t)).collect()
+                }
+            }
+        };
         let forces_at = |winds: &[DVec3], rate: &[f64], n: usize| -> Vec<f64> {
             let mut f = vec![0.0; rate.len()];
             let base = carrier.map(|c| (c.attach, (c.motion)(n)));
@@ -540,7 +554,7 @@ impl Chain {
             }
             f
         };
-        let mut span = (winds_at(0.0), winds_at(WIND_SPAN_STEPS as f64 * dt));
+        let mut span = (winds_at(0), winds_at(1));
         let f0 = forces_at(&span.0, &rate, 0);
         let kq = k.mul(&q);
         let mut acc = solve(
@@ -559,7 +573,7 @@ impl Chain {
         for n in 1..=steps {
             let within = n % WIND_SPAN_STEPS;
             if within == 0 {
-                let next = winds_at((n + WIND_SPAN_STEPS) as f64 * dt);
+                let next = winds_at(n / WIND_SPAN_STEPS + 1);
                 record.span_winds.push(next.clone());
                 span = (std::mem::take(&mut span.1), next);
             }
@@ -877,6 +891,7 @@ mod tests {
         let carrier = Carrier {
             attach: chain.joints[0],
             motion: &motion,
+            winds: None,
         };
         let f1 = chain.natural_frequencies_hz().unwrap()[0];
         let settle = 12.0 / (STEM_DAMPING_RATIO * std::f64::consts::TAU * f1);
