@@ -449,7 +449,9 @@ impl Rigid {
 pub enum Part {
     /// `leaf.<i>`.
     Leaf(usize),
-    /// `PlantGeometry::axes[a]` (a branch, pedicel or petiole).
+    /// `PlantGeometry::axes[a]` (a branch, pedicel or petiole) as a rigid part: where the link
+    /// it rides on carries it (a bending axis: the stem link its base grows from; its own
+    /// links bend from there, each a [`Part::Link`] of its skinned mesh's joints).
     Axis(usize),
     /// `PlantGeometry::flowers[k]`'s frame.
     Flower(usize),
