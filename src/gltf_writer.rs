@@ -19,6 +19,10 @@ use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
 use std::collections::{BTreeMap, HashMap};
 
+/// A primitive's vertex attributes, by semantic.
+type Attributes =
+    BTreeMap<json::validation::Checked<json::mesh::Semantic>, json::Index<json::Accessor>>;
+
 mod compress;
 pub use compress::ViewRole;
 
@@ -790,97 +794,11 @@ impl Writer {
     }
 
     fn write_meshes(&mut self, scene: &Scene) -> Result<(), WriteError> {
-        use json::mesh::Semantic;
         for (m, mesh) in scene.meshes.iter().enumerate() {
-            let s = &mesh.surface;
-            let what = |part: &str| format!("mesh {} {part}", mesh.name);
-            let mut attributes = BTreeMap::new();
-            attributes.insert(
-                Valid(Semantic::Positions),
-                self.vec3s(&s.positions, true, &what("POSITION"))?,
-            );
-            attributes.insert(
-                Valid(Semantic::Normals),
-                self.normals(&s.normals, true, &what("NORMAL"))?,
-            );
-            if !mesh.tangents.is_empty() {
-                let flat: Vec<f32> = mesh.tangents.iter().flat_map(|t| t.to_array()).collect();
-                let tangents = self.accessor(
-                    Data::F32(&flat),
-                    json::accessor::Type::Vec4,
-                    Some(json::buffer::Target::ArrayBuffer),
-                    false,
-                    &what("TANGENT"),
-                )?;
-                attributes.insert(Valid(Semantic::Tangents), tangents);
-            }
-            // Texture coordinates only where a texture reads them (unused data is flagged).
-            if scene.materials[mesh.material].texture.is_some() {
-                let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
-                // Normalized u16 where every coordinate lies in [0, 1] (1/65535 of the
-                // texture, under a texel of the largest image), half the bytes of f32.
-                let data = if uvs.iter().all(|u| (0.0..=1.0).contains(u)) {
-                    Data::U16Normalized(&uvs)
-                } else {
-                    Data::F32(&uvs)
-                };
-                let uv = self.accessor(
-                    data,
-                    json::accessor::Type::Vec2,
-                    Some(json::buffer::Target::ArrayBuffer),
-                    false,
-                    &what("TEXCOORD_0"),
-                )?;
-                attributes.insert(Valid(Semantic::TexCoords(0)), uv);
-            }
-            if !mesh.skinning.is_empty() {
-                self.write_skinning(mesh, &mut attributes)?;
-            }
-            let element = Some(json::buffer::Target::ElementArrayBuffer);
-            let indices = if s.positions.len() <= u16::MAX as usize {
-                let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
-                self.accessor(
-                    Data::U16(&short),
-                    json::accessor::Type::Scalar,
-                    element,
-                    false,
-                    &what("indices"),
-                )?
-            } else {
-                self.accessor(
-                    Data::U32(&s.indices),
-                    json::accessor::Type::Scalar,
-                    element,
-                    false,
-                    &what("indices"),
-                )?
-            };
-            let mut targets = Vec::new();
-            for t in &mesh.targets {
-                let rows = sparse_rows(&t.position_deltas, &t.normal_deltas);
-                let (positions, normals) = match rows {
-                    // Zero normal deltas (the target that shows a leaf's season stage) as zero
-                    // positions, bounds and all (allowed on normal deltas): one accessor,
-                    // shared with the stage's collapsed base.
-                    None if t.normal_deltas.iter().all(|n| *n == Vec3::ZERO) => (
-                        self.vec3s(&t.position_deltas, true, &what(&t.name))?,
-                        self.vec3s(&t.normal_deltas, true, &what(&t.name))?,
-                    ),
-                    Some(rows) => (
-                        self.sparse_vec3s(&t.position_deltas, &rows, true)?,
-                        self.sparse_vec3s(&t.normal_deltas, &rows, false)?,
-                    ),
-                    None => (
-                        self.vec3s(&t.position_deltas, true, &what(&t.name))?,
-                        self.normals(&t.normal_deltas, false, &what(&t.name))?,
-                    ),
-                };
-                targets.push(json::mesh::MorphTarget {
-                    positions: Some(positions),
-                    normals: Some(normals),
-                    tangents: None,
-                });
-            }
+            // Accessors in a fixed order (attributes, indices, targets): the bytes depend on it.
+            let attributes = self.vertex_attributes(scene, mesh)?;
+            let indices = self.triangle_indices(mesh)?;
+            let targets = self.morph_targets(mesh)?;
             let names: Vec<&str> = mesh.targets.iter().map(|t| t.name.as_str()).collect();
             let has_targets = !targets.is_empty();
             self.root.push(json::Mesh {
@@ -904,6 +822,113 @@ impl Writer {
             });
         }
         Ok(())
+    }
+
+    /// A mesh's vertex attributes: positions, normals, tangents where it has them, texture
+    /// coordinates where its material has a texture, and its skin's joints and weights.
+    fn vertex_attributes(
+        &mut self,
+        scene: &Scene,
+        mesh: &crate::scene::Mesh,
+    ) -> Result<Attributes, WriteError> {
+        use json::mesh::Semantic;
+        let s = &mesh.surface;
+        let what = |part: &str| format!("mesh {} {part}", mesh.name);
+        let mut attributes = BTreeMap::new();
+        attributes.insert(
+            Valid(Semantic::Positions),
+            self.vec3s(&s.positions, true, &what("POSITION"))?,
+        );
+        attributes.insert(
+            Valid(Semantic::Normals),
+            self.normals(&s.normals, true, &what("NORMAL"))?,
+        );
+        if !mesh.tangents.is_empty() {
+            let flat: Vec<f32> = mesh.tangents.iter().flat_map(|t| t.to_array()).collect();
+            let tangents = self.accessor(
+                Data::F32(&flat),
+                json::accessor::Type::Vec4,
+                Some(json::buffer::Target::ArrayBuffer),
+                false,
+                &what("TANGENT"),
+            )?;
+            attributes.insert(Valid(Semantic::Tangents), tangents);
+        }
+        // Texture coordinates only where a texture reads them (unused data is flagged).
+        if scene.materials[mesh.material].texture.is_some() {
+            let uvs: Vec<f32> = s.uvs.iter().flat_map(|t| t.to_array()).collect();
+            // Normalized u16 where every coordinate lies in [0, 1] (1/65535 of the
+            // texture, under a texel of the largest image), half the bytes of f32.
+            let data = if uvs.iter().all(|u| (0.0..=1.0).contains(u)) {
+                Data::U16Normalized(&uvs)
+            } else {
+                Data::F32(&uvs)
+            };
+            let uv = self.accessor(
+                data,
+                json::accessor::Type::Vec2,
+                Some(json::buffer::Target::ArrayBuffer),
+                false,
+                &what("TEXCOORD_0"),
+            )?;
+            attributes.insert(Valid(Semantic::TexCoords(0)), uv);
+        }
+        if !mesh.skinning.is_empty() {
+            self.write_skinning(mesh, &mut attributes)?;
+        }
+        Ok(attributes)
+    }
+
+    /// A mesh's triangles, as u16 where every vertex index fits (half the bytes).
+    fn triangle_indices(
+        &mut self,
+        mesh: &crate::scene::Mesh,
+    ) -> Result<json::Index<json::Accessor>, WriteError> {
+        let s = &mesh.surface;
+        let what = format!("mesh {} indices", mesh.name);
+        let element = Some(json::buffer::Target::ElementArrayBuffer);
+        let scalar = json::accessor::Type::Scalar;
+        if s.positions.len() <= u16::MAX as usize {
+            let short: Vec<u16> = s.indices.iter().map(|&i| i as u16).collect();
+            self.accessor(Data::U16(&short), scalar, element, false, &what)
+        } else {
+            self.accessor(Data::U32(&s.indices), scalar, element, false, &what)
+        }
+    }
+
+    /// A mesh's morph targets: sparse where few vertices move, dense otherwise.
+    fn morph_targets(
+        &mut self,
+        mesh: &crate::scene::Mesh,
+    ) -> Result<Vec<json::mesh::MorphTarget>, WriteError> {
+        let what = |part: &str| format!("mesh {} {part}", mesh.name);
+        let mut targets = Vec::new();
+        for t in &mesh.targets {
+            let rows = sparse_rows(&t.position_deltas, &t.normal_deltas);
+            let (positions, normals) = match rows {
+                // Zero normal deltas (the target that shows a leaf's season stage) as zero
+                // positions, bounds and all (allowed on normal deltas): one accessor,
+                // shared with the stage's collapsed base.
+                None if t.normal_deltas.iter().all(|n| *n == Vec3::ZERO) => (
+                    self.vec3s(&t.position_deltas, true, &what(&t.name))?,
+                    self.vec3s(&t.normal_deltas, true, &what(&t.name))?,
+                ),
+                Some(rows) => (
+                    self.sparse_vec3s(&t.position_deltas, &rows, true)?,
+                    self.sparse_vec3s(&t.normal_deltas, &rows, false)?,
+                ),
+                None => (
+                    self.vec3s(&t.position_deltas, true, &what(&t.name))?,
+                    self.normals(&t.normal_deltas, false, &what(&t.name))?,
+                ),
+            };
+            targets.push(json::mesh::MorphTarget {
+                positions: Some(positions),
+                normals: Some(normals),
+                tangents: None,
+            });
+        }
+        Ok(targets)
     }
 
     fn write_nodes(&mut self, scene: &Scene) -> Result<(), WriteError> {
@@ -950,10 +975,7 @@ impl Writer {
     fn write_skinning(
         &mut self,
         mesh: &crate::scene::Mesh,
-        attributes: &mut BTreeMap<
-            json::validation::Checked<json::mesh::Semantic>,
-            json::Index<json::Accessor>,
-        >,
+        attributes: &mut Attributes,
     ) -> Result<(), WriteError> {
         use json::mesh::Semantic;
         let what = |part: &str| format!("mesh {} {part}", mesh.name);
