@@ -524,6 +524,18 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
             .iter()
             .find_map(|c| find(c, name))
     }
+    /// Each named node is a child of the one before it, the first of `top`.
+    fn hangs_in_a_chain(top: &serde_json::Value, names: impl Iterator<Item = String>) {
+        let mut joint = top;
+        for name in names {
+            joint = joint["children"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["name"] == name.as_str())
+                .unwrap_or_else(|| panic!("{name} hangs under the joint below it"));
+        }
+    }
     fn count(node: &serde_json::Value) -> usize {
         1 + node["children"]
             .as_array()
@@ -534,33 +546,20 @@ fn inspect_json_holds_the_node_tree_and_texture_names() {
         assert!(node["mesh"].is_string());
         assert_eq!(count(node), 1, "the skinned {pedicel}'s node holds nothing");
         // Its joints hang in a chain under the stem joint it grows from.
-        let mut joint = find(plant, &florigen::names::axis_joint(pedicel, 0))
+        let first = find(plant, &florigen::names::axis_joint(pedicel, 0))
             .unwrap_or_else(|| panic!("{pedicel}.joint.0 in the tree"));
-        for j in 1..5 {
-            let name = florigen::names::axis_joint(pedicel, j);
-            joint = joint["children"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|c| c["name"] == name.as_str())
-                .unwrap_or_else(|| panic!("{name} hangs under the joint below it"));
-        }
+        hangs_in_a_chain(
+            first,
+            (1..5).map(|j| florigen::names::axis_joint(pedicel, j)),
+        );
     }
     assert_eq!(
         count(plant) + count(stem) + pedicels.iter().map(|p| count(root(p))).sum::<usize>(),
         json["nodes"].as_u64().unwrap() as usize
     );
     // The stem's joints hang in a chain from its fixed base, under the plant's root.
-    let mut joint = find(plant, florigen::names::STEM_BASE).expect("stem.base in the tree");
-    for j in 0..5 {
-        let name = florigen::names::stem_joint(j);
-        joint = joint["children"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["name"] == name.as_str())
-            .unwrap_or_else(|| panic!("{name} hangs under the joint below it"));
-    }
+    let base = find(plant, florigen::names::STEM_BASE).expect("stem.base in the tree");
+    hangs_in_a_chain(base, (0..5).map(florigen::names::stem_joint));
     let table = florigen::species::load(&table_path("orchid")).unwrap();
     let single = table.single_flower();
     let flowers = table.flower_plans().len();
