@@ -26,23 +26,24 @@ use glam::{DQuat, DVec3};
 use std::path::Path;
 use std::time::Instant;
 
-/// The folder given by `--species-dir`, if any.
-fn species_dir() -> Option<std::path::PathBuf> {
+/// The path given after `flag` on the command line, if any.
+fn path_after(flag: &str) -> Option<std::path::PathBuf> {
     let args: Vec<String> = std::env::args().collect();
     args.iter()
-        .position(|a| a == "--species-dir")
+        .position(|a| a == flag)
         .and_then(|k| args.get(k + 1))
         .map(std::path::PathBuf::from)
+}
+
+/// The folder given by `--species-dir`, if any.
+fn species_dir() -> Option<std::path::PathBuf> {
+    path_after("--species-dir")
 }
 
 /// The florigen binary given by `--baseline`, if any: its whole build is measured in the same
 /// run, alternating with this one's, stage by stage (its `build --timings`).
 fn baseline_binary() -> Option<std::path::PathBuf> {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == "--baseline")
-        .and_then(|k| args.get(k + 1))
-        .map(std::path::PathBuf::from)
+    path_after("--baseline")
 }
 
 /// Fields of /proc/self/stat after the command name (which may hold spaces), as numbers.

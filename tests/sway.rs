@@ -20,6 +20,21 @@ fn table(name: &str) -> SpeciesTable {
     florigen::species::load(&table_path(name)).expect("bundled table loads")
 }
 
+/// The bundled plant as drawn by default, and its strong-breeze fall (with the sway behind it).
+fn strong_breeze_fall(
+    name: &str,
+) -> (
+    florigen::geometry::plant::PlantGeometry,
+    florigen::animation::fall::FallResult,
+) {
+    use florigen::animation::fall::{self, FallSettings};
+    let t = table(name);
+    let geometry = plant::grow(&t, Resolution::default());
+    let result =
+        fall::simulate(&t, &geometry, Beaufort::Strong, &FallSettings::default()).expect("falls");
+    (geometry, result)
+}
+
 fn asset(name: &str) -> Asset {
     gltf_reader::load(&built().join(format!("{name}.glb"))).expect("built file reads")
 }
@@ -350,13 +365,9 @@ fn leaves_flutter_more_in_a_stronger_wind_and_stay_near_still_in_calm() {
 fn a_leaf_is_drawn_where_the_sway_says_every_part_is() {
     // `Sway::part_pose` (the fall's obstacles' source) against the file: every vertex of every
     // fluttering leaf at 0.5 s steps of the strong breeze, within f32 rounding.
-    use florigen::animation::fall::{self, FallSettings};
     use florigen::animation::sway::Part;
     for name in ["tulip", "gardenia", "lotus"] {
-        let t = table(name);
-        let geometry = plant::grow(&t, Resolution::default());
-        let result = fall::simulate(&t, &geometry, Beaufort::Strong, &FallSettings::default())
-            .expect("falls");
+        let (geometry, result) = strong_breeze_fall(name);
         let asset = asset(name);
         let data = asset.clip("fall_strong").expect("clip");
         let shape = &geometry.leaves.surfaces[1];
@@ -496,13 +507,9 @@ fn side_axes_bend_on_their_own_and_what_grows_on_them_stays_on_them() {
 fn flowers_on_bending_axes_are_drawn_where_the_sway_says() {
     // `Sway::transform` of every flower (on a pedicel or a branch tip, riding a side axis's
     // top joint) against its node in the file, at 0.5 s steps of the strong breeze.
-    use florigen::animation::fall::{self, FallSettings};
     use florigen::animation::sway::Part;
     for name in ["gardenia", "lily"] {
-        let t = table(name);
-        let geometry = plant::grow(&t, Resolution::default());
-        let result = fall::simulate(&t, &geometry, Beaufort::Strong, &FallSettings::default())
-            .expect("falls");
+        let (geometry, result) = strong_breeze_fall(name);
         let asset = asset(name);
         let data = asset.clip("fall_strong").expect("clip");
         let mut worst = 0.0f64;

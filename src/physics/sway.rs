@@ -725,6 +725,17 @@ mod tests {
         STEM_YOUNGS_MODULUS_PA * second_moment(radius)
     }
 
+    /// Mass per length of the test rod, kg/m.
+    fn mass_per_length(radius: f64) -> f64 {
+        STEM_DENSITY_KG_M3 * std::f64::consts::PI * radius * radius
+    }
+
+    /// A uniform cantilever's first natural frequency: f1 = (1.875²/2π) √(EI/(m'L⁴)).
+    fn cantilever_f1_hz(length: f64, radius: f64) -> f64 {
+        1.875f64.powi(2) / std::f64::consts::TAU
+            * (ei(radius) / (mass_per_length(radius) * length.powi(4))).sqrt()
+    }
+
     #[test]
     fn a_tip_load_bends_the_rod_as_the_cantilever_formula_says() {
         let (length, radius, force) = (0.6, 0.004, 0.05);
@@ -752,10 +763,7 @@ mod tests {
         let mut chain = rod(length, radius, 0.0);
         chain.gravity = 0.0;
         let f1 = chain.natural_frequencies_hz().unwrap()[0];
-        let per_length = STEM_DENSITY_KG_M3 * std::f64::consts::PI * radius * radius;
-        // f1 = (1.875²/2π) √(EI/(m'L⁴)).
-        let beam = 1.875f64.powi(2) / std::f64::consts::TAU
-            * (ei(radius) / (per_length * length.powi(4))).sqrt();
+        let beam = cantilever_f1_hz(length, radius);
         eprintln!("f1 {f1:.4} Hz, beam {beam:.4} Hz");
         assert!((f1 / beam - 1.0).abs() < 0.05, "{f1} vs {beam}");
         // With a tip mass: f ≈ (1/2π) √(3EI/((M + 0.236 m'L) L³)) (Rayleigh).
@@ -763,8 +771,8 @@ mod tests {
         let mut chain = rod(length, radius, tip);
         chain.gravity = 0.0;
         let f1 = chain.natural_frequencies_hz().unwrap()[0];
-        let rayleigh = (3.0 * ei(radius) / ((tip + 0.236 * per_length * length) * length.powi(3)))
-            .sqrt()
+        let rod_mass = mass_per_length(radius) * length;
+        let rayleigh = (3.0 * ei(radius) / ((tip + 0.236 * rod_mass) * length.powi(3))).sqrt()
             / std::f64::consts::TAU;
         eprintln!("with tip mass: f1 {f1:.4} Hz, Rayleigh {rayleigh:.4} Hz");
         assert!((f1 / rayleigh - 1.0).abs() < 0.05, "{f1} vs {rayleigh}");
@@ -839,9 +847,7 @@ mod tests {
         let mut chain = side_rod(DVec3::new(0.0, 0.5, 0.0), direction, length, radius);
         chain.gravity = 0.0;
         let f1 = chain.natural_frequencies_hz().unwrap()[0];
-        let per_length = STEM_DENSITY_KG_M3 * std::f64::consts::PI * radius * radius;
-        let beam = 1.875f64.powi(2) / std::f64::consts::TAU
-            * (ei(radius) / (per_length * length.powi(4))).sqrt();
+        let beam = cantilever_f1_hz(length, radius);
         eprintln!("side axis f1 {f1:.4} Hz, beam {beam:.4} Hz");
         assert!((f1 / beam - 1.0).abs() < 0.05, "{f1} vs {beam}");
         // A vertical tip weight P compresses the axis by P cos 60° = P/2: at P = P_cr (the
@@ -899,8 +905,7 @@ mod tests {
         let record = chain.simulate_on(&wind, settle, Some(&carrier)).unwrap();
         let q = record.q.last().unwrap();
         let tip = chain.displacement(4, chain.joints[5], q).dot(across);
-        let per_length = STEM_DENSITY_KG_M3 * std::f64::consts::PI * radius * radius;
-        let beam = -per_length * accel * length.powi(4) / (8.0 * ei(radius));
+        let beam = -mass_per_length(radius) * accel * length.powi(4) / (8.0 * ei(radius));
         eprintln!("settled tip {tip:.6} m, wL⁴/8EI {beam:.6} m after {settle:.1} s");
         assert!((tip / beam - 1.0).abs() < 0.05, "{tip} vs {beam}");
     }
