@@ -183,11 +183,23 @@ impl PetalFall {
     /// Its node's parent's frame at clip time t (plant frame): the flower's rest frame for a
     /// petal held apart, else the swaying flower's.
     pub fn frame(&self, sway: &Sway, t: f64) -> Placement {
-        if self.held_apart {
-            self.flower_rest.clone()
-        } else {
-            sway.placement(self.link, &self.flower_rest, t)
-        }
+        baked_frame(self.held_apart, self.link, &self.flower_rest, sway, t)
+    }
+}
+
+/// The frame a petal's keys are baked in at clip time t (its node's parent, plant frame): the
+/// flower's rest frame where the petals are held apart, else the flower swaying on `link`.
+fn baked_frame(
+    held_apart: bool,
+    link: usize,
+    flower_rest: &Placement,
+    sway: &Sway,
+    t: f64,
+) -> Placement {
+    if held_apart {
+        flower_rest.clone()
+    } else {
+        sway.placement(link, flower_rest, t)
     }
 }
 
@@ -359,11 +371,7 @@ struct ShedBody {
 impl ShedBody {
     /// The frame its keys are baked in at clip time t (the members' parent, plant frame).
     fn frame(&self, sway: &Sway, t: f64) -> Placement {
-        if self.held_apart {
-            self.flower.clone()
-        } else {
-            sway.placement(self.link, &self.flower, t)
-        }
+        baked_frame(self.held_apart, self.link, &self.flower, sway, t)
     }
 }
 
