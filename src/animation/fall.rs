@@ -1162,8 +1162,13 @@ fn bake_keys(
         &clearance,
         above_ground,
     );
-    lift_clear_of_ground(record, &keys, frame_at, shell);
-    keys
+    // The keys' values are fitted: the record holds them at the key samples from here on.
+    for (k, t, r) in keys.iter() {
+        record.translations[k] = t;
+        record.rotations[k] = r;
+    }
+    lift_clear_of_ground(record, &keys.indices, frame_at, shell);
+    keys.indices
 }
 
 /// Raises kept keys where the interpolation between two of them still dips below the ground
@@ -1307,7 +1312,11 @@ fn petal_keys(
             translations.last().expect("a key").as_dvec3(),
             rotations.last().expect("a key").as_dquat(),
         ));
-        for (at, t, r) in held_on_ground(result, petal, from, end as f64 - offset_s) {
+        // The end in fall time as `clip` reckons it, not read back from the f32 clip time: the
+        // same value at any offset, so a floating petal drifts to the same key in `lifecycle`
+        // as in its fall clip (and the file stores the keys once).
+        let fall_end = result.duration() + END_HOLD_S;
+        for (at, t, r) in held_on_ground(result, petal, from, fall_end) {
             times.push((offset_s + at) as f32);
             translations.push(t.as_vec3());
             rotations.push(r.as_quat().normalize());
@@ -1382,9 +1391,9 @@ fn attached_in_frame(result: &FallResult, petal: &PetalFall) -> Vec<(f64, DVec3,
     };
     let keys = super::keyframes::reduce(&times, &translations, &rotations, tol, |_, _| true);
     // The release's own key is the flight's first.
-    keys.into_iter()
-        .filter(|&k| times[k] < petal.release_s)
-        .map(|k| (times[k], translations[k], rotations[k]))
+    keys.iter()
+        .filter(|&(k, _, _)| times[k] < petal.release_s)
+        .map(|(k, t, r)| (times[k], t, r))
         .collect()
 }
 
@@ -1447,9 +1456,9 @@ fn held_on_ground(
         ..Tolerance::default()
     };
     let keys = super::keyframes::reduce(&times, &translations, &rotations, tol, |_, _| true);
-    keys.into_iter()
+    keys.iter()
         .skip(1)
-        .map(|k| (times[k], translations[k], rotations[k]))
+        .map(|(k, t, r)| (times[k], t, r))
         .collect()
 }
 

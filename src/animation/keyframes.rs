@@ -1,6 +1,6 @@
-//! Keyframe reduction for baked rigid motion: keeps the fewest samples such that LINEAR
-//! translation and spherical-linear rotation between kept keys stay within a stated error of
-//! every dropped sample.
+//! Keyframe reduction for baked rigid motion: keeps the fewest keys such that LINEAR
+//! translation and spherical-linear rotation between them stay within a stated error of
+//! every sample.
 //!
 //! Greedy forward scan: from the last kept key, find a far span end whose interpolation keeps
 //! every sample inside within tolerance (galloping, then bisecting), and make it the next key.
@@ -8,6 +8,13 @@
 //! took half of the fall's build time; Douglas–Peucker (recursive split at the worst sample)
 //! keeps a similar number of keys with a quadratic worst case. Every kept span is checked, so
 //! the tolerance holds by construction.
+//!
+//! Keys lie at sample times, but a key's value is fitted: the span's end is first tried at the
+//! least-squares fit of the samples inside it (its start fixed at the previous key), which puts
+//! the line through the middle of a curving path instead of on its end, so the same bound
+//! reaches farther; where the fit fails the check the sample itself is tried. The first and
+//! last keys are the samples, so reduced pieces of one motion (held, released, at rest) meet
+//! where their samples do. The check is on the fitted values, at every sample.
 
 use glam::{DQuat, DVec3};
 
@@ -53,16 +60,49 @@ pub fn same_hemisphere(rotations: &mut [DQuat]) {
     }
 }
 
-/// Indices of the samples to keep (always the first and the last). `allowed` is asked about
-/// interpolated poses at every dropped sample and half-way between samples (e.g. "no vertex
-/// below the ground"); a span whose interpolation it refuses is split.
+/// The reduced motion: the samples its keys lie at (always the first and the last) and the
+/// keys' values, fitted (module doc; the first and last are the samples').
+#[derive(Clone, Debug, PartialEq)]
+pub struct Keys {
+    /// Sample index of each key, increasing.
+    pub indices: Vec<usize>,
+    /// Translation of each key.
+    pub translations: Vec<DVec3>,
+    /// Rotation of each key, each in the hemisphere of the one before.
+    pub rotations: Vec<DQuat>,
+}
+
+impl Keys {
+    /// Number of keys.
+    pub fn len(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Whether there are none (no samples).
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+
+    /// (sample index, translation, rotation) of each key.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, DVec3, DQuat)> + '_ {
+        self.indices
+            .iter()
+            .zip(&self.translations)
+            .zip(&self.rotations)
+            .map(|((&k, &t), &r)| (k, t, r))
+    }
+}
+
+/// The keys of the samples (always the first and the last). `allowed` is asked about
+/// interpolated poses at every sample and half-way between samples (e.g. "no vertex below the
+/// ground"); a span whose interpolation it refuses is split.
 pub fn reduce(
     times: &[f64],
     translations: &[DVec3],
     rotations: &[DQuat],
     tol: Tolerance,
     allowed: impl Fn(DVec3, DQuat) -> bool,
-) -> Vec<usize> {
+) -> Keys {
     reduce_with_clearance(times, translations, rotations, tol, &[], allowed)
 }
 
@@ -79,11 +119,14 @@ pub fn reduce_with_clearance(
     tol: Tolerance,
     clearance: &[f64],
     allowed: impl Fn(DVec3, DQuat) -> bool,
-) -> Vec<usize> {
+) -> Keys {
     reduce_with_clearance_at(times, translations, rotations, tol, clearance, |_, t, r| {
         allowed(t, r)
     })
 }
+
+/// A key's value: translation and rotation.
+type Pose = (DVec3, DQuat);
 
 /// [`reduce_with_clearance`] whose `allowed` is also told the time of the pose it judges (for
 /// a node whose parent moves: a swaying flower's petal).
@@ -94,25 +137,69 @@ pub fn reduce_with_clearance_at(
     tol: Tolerance,
     clearance: &[f64],
     allowed: impl Fn(f64, DVec3, DQuat) -> bool,
-) -> Vec<usize> {
+) -> Keys {
     let n = times.len();
-    if n <= 2 {
-        return (0..n).collect();
-    }
-    let clear = |k: usize, error: f64| clearance.get(k).is_some_and(|&c| error <= c);
-    let pose = |a: usize, b: usize, t: f64| {
-        let s = (t - times[a]) / (times[b] - times[a]);
-        (
-            translations[a].lerp(translations[b], s),
-            rotations[a].slerp(rotations[b], s),
-        )
+    let spans = Spans {
+        times,
+        translations,
+        rotations,
+        tol,
+        clearance,
+        allowed,
     };
-    // The error bound of the interpolated pose at sample k (None if over the tolerance).
-    let sample_error = |a: usize, b: usize, k: usize| -> Option<f64> {
-        let (t, r) = pose(a, b, times[k]);
+    if n <= 2 {
+        return spans.at_samples((0..n).collect());
+    }
+    // Fitted keys start each span off the path, which a motion of short irregular spans pays
+    // for in the next: of the two placements the one with fewer keys is kept (the samples' on
+    // a tie, so a motion the fit does not help is written as before).
+    let at_samples = spans.greedy(false);
+    let fitted = spans.greedy(true);
+    if fitted.len() < at_samples.len() {
+        fitted
+    } else {
+        at_samples
+    }
+}
+
+/// The samples, the bound and the checks a span between two keys is judged by.
+struct Spans<'a, F> {
+    times: &'a [f64],
+    translations: &'a [DVec3],
+    rotations: &'a [DQuat],
+    tol: Tolerance,
+    clearance: &'a [f64],
+    allowed: F,
+}
+
+impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
+    fn sample(&self, k: usize) -> Pose {
+        (self.translations[k], self.rotations[k])
+    }
+
+    fn at_samples(&self, indices: Vec<usize>) -> Keys {
+        Keys {
+            translations: indices.iter().map(|&k| self.translations[k]).collect(),
+            rotations: indices.iter().map(|&k| self.rotations[k]).collect(),
+            indices,
+        }
+    }
+
+    fn clear(&self, k: usize, error: f64) -> bool {
+        self.clearance.get(k).is_some_and(|&c| error <= c)
+    }
+
+    fn pose(&self, (a, from): (usize, Pose), (b, to): (usize, Pose), t: f64) -> Pose {
+        let s = (t - self.times[a]) / (self.times[b] - self.times[a]);
+        (from.0.lerp(to.0, s), from.1.slerp(to.1, s))
+    }
+
+    /// The error bound of `pose` standing for sample k, if within the tolerance.
+    fn error(&self, k: usize, (t, r): Pose) -> Option<f64> {
+        let tol = &self.tol;
         let (moved, turned) = (
-            (t - translations[k]).length(),
-            r.angle_between(rotations[k]),
+            (t - self.translations[k]).length(),
+            r.angle_between(self.rotations[k]),
         );
         if turned > tol.rotation_rad {
             return None;
@@ -121,65 +208,117 @@ pub fn reduce_with_clearance_at(
         let error = if bound <= tol.translation_m {
             bound
         } else {
-            corner_error(tol.vertex_box?, t - translations[k], r, rotations[k])
+            corner_error(
+                tol.vertex_box?,
+                t - self.translations[k],
+                r,
+                self.rotations[k],
+            )
         };
-        (error <= tol.translation_m && (clear(k, error) || allowed(times[k], t, r)))
-            .then_some(error)
-    };
-    let fits = |a: usize, b: usize| -> bool {
+        (error <= tol.translation_m).then_some(error)
+    }
+
+    /// Whether the interpolation from `start` to `end` stays within the tolerance of every
+    /// sample from the one to the other (the keys' own included) and is allowed there and
+    /// half-way between samples.
+    fn fits(&self, start: (usize, Pose), end: (usize, Pose)) -> bool {
+        let ((a, from), (b, to)) = (start, end);
+        let times = self.times;
         // Between samples k and k + 1 the interpolation moves a vertex by at most the span's
         // own motion times the fraction of the span: with the error at k, a bound half-way.
-        let span = (translations[b] - translations[a]).length()
-            + rotations[a].angle_between(rotations[b]) * tol.vertex_reach_m;
-        (a..b).all(|k| {
-            let error = if k == a {
-                0.0
-            } else {
-                match sample_error(a, b, k) {
-                    Some(e) => e,
-                    None => return false,
+        let span = (to.0 - from.0).length() + from.1.angle_between(to.1) * self.tol.vertex_reach_m;
+        let at_sample = |k: usize| {
+            let pose = self.pose(start, end, times[k]);
+            let error = self.error(k, pose)?;
+            (self.clear(k, error) || (self.allowed)(times[k], pose.0, pose.1)).then_some(error)
+        };
+        at_sample(b).is_some()
+            && (a..b).all(|k| {
+                let Some(error) = at_sample(k) else {
+                    return false;
+                };
+                let mid = 0.5 * (times[k] + times[k + 1]);
+                let along = span * (mid - times[k]) / (times[b] - times[a]);
+                self.clear(k, error + along) || {
+                    let (t, r) = self.pose(start, end, mid);
+                    (self.allowed)(mid, t, r)
                 }
-            };
-            let mid = 0.5 * (times[k] + times[k + 1]);
-            let along = span * (mid - times[k]) / (times[b] - times[a]);
-            clear(k, error + along) || {
-                let (t, r) = pose(a, b, mid);
-                allowed(mid, t, r)
-            }
-        })
-    };
-    // From each key, gallop out (2, 4, 8 … samples) while the span fits, then bisect between
-    // the last span that fitted and the first that did not: O(n log n) checks rather than the
-    // O(n²) of extending one sample at a time. Adjacent samples always make a span.
-    let mut keep = vec![0];
-    let mut anchor = 0;
-    while anchor < n - 1 {
-        let mut good = anchor + 1;
-        let mut bad = None;
-        let mut step = 2;
-        while bad.is_none() && good < n - 1 {
-            let candidate = (anchor + step).min(n - 1);
-            if fits(anchor, candidate) {
-                good = candidate;
-                step *= 2;
-            } else {
-                bad = Some(candidate);
-            }
-        }
-        if let Some(mut bad) = bad {
-            while bad - good > 1 {
-                let mid = (good + bad) / 2;
-                if fits(anchor, mid) {
-                    good = mid;
-                } else {
-                    bad = mid;
-                }
-            }
-        }
-        keep.push(good);
-        anchor = good;
+            })
     }
-    keep
+
+    /// Keys within the tolerance, placed greedily: from each key, gallop out (2, 4, 8 …
+    /// samples) while the span fits, then bisect between the last span that fitted and the
+    /// first that did not: O(n log n) checks rather than the O(n²) of extending one sample at
+    /// a time. Adjacent samples always make a span (ended at the sample). With `fit`, a span's
+    /// end is first tried at [`Spans::fitted_end`], then at the sample; the last key is the
+    /// last sample.
+    fn greedy(&self, fit: bool) -> Keys {
+        let n = self.times.len();
+        let end_that_fits = |start: (usize, Pose), b: usize| -> Option<Pose> {
+            let fitted = (fit && b < n - 1).then(|| self.fitted_end(start, b));
+            fitted
+                .into_iter()
+                .chain(std::iter::once(self.sample(b)))
+                .find(|&to| self.fits(start, (b, to)))
+        };
+        let mut keys = self.at_samples(vec![0]);
+        let mut anchor = (0, self.sample(0));
+        while anchor.0 < n - 1 {
+            let a = anchor.0;
+            let mut good = (a + 1, self.sample(a + 1));
+            let mut bad = None;
+            let mut step = 2;
+            while bad.is_none() && good.0 < n - 1 {
+                let candidate = (a + step).min(n - 1);
+                match end_that_fits(anchor, candidate) {
+                    Some(to) => {
+                        good = (candidate, to);
+                        step *= 2;
+                    }
+                    None => bad = Some(candidate),
+                }
+            }
+            if let Some(mut bad) = bad {
+                while bad - good.0 > 1 {
+                    let mid = (good.0 + bad) / 2;
+                    match end_that_fits(anchor, mid) {
+                        Some(to) => good = (mid, to),
+                        None => bad = mid,
+                    }
+                }
+            }
+            keys.indices.push(good.0);
+            keys.translations.push(good.1 .0);
+            keys.rotations.push(good.1 .1);
+            anchor = good;
+        }
+        same_hemisphere(&mut keys.rotations);
+        keys
+    }
+
+    /// The least-squares end of a span from `start` (its key, fixed) to sample `b`: the line
+    /// start + s·(end − start) nearest the samples inside (s the fraction of the span), and the
+    /// rotation start·exp(s·ω) nearest them in the start's tangent space (where slerp from the
+    /// start is exactly that line).
+    fn fitted_end(&self, (a, (t0, r0)): (usize, Pose), b: usize) -> Pose {
+        let times = self.times;
+        let inverse = r0.inverse();
+        let (mut along, mut turn, mut weight) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+        for k in a + 1..=b {
+            let s = (times[k] - times[a]) / (times[b] - times[a]);
+            let mut relative = inverse * self.rotations[k];
+            if relative.w < 0.0 {
+                relative = -relative;
+            }
+            along += s * (self.translations[k] - t0);
+            turn += s * relative.to_scaled_axis();
+            weight += s * s;
+        }
+        (
+            t0 + along / weight,
+            (r0 * DQuat::from_scaled_axis(turn / weight)).normalize(),
+        )
+    }
 }
 
 /// The largest length of Δt + (R(r) − R(r_k))·c over the corners c of `bounds`: the largest
@@ -212,7 +351,7 @@ mod tests {
             .collect();
         let still = vec![DQuat::IDENTITY; 100];
         assert_eq!(
-            reduce(&times, &line, &still, Tolerance::default(), |_, _| true),
+            reduce(&times, &line, &still, Tolerance::default(), |_, _| true).indices,
             vec![0, 99]
         );
         let spin: Vec<DQuat> = times
@@ -237,18 +376,21 @@ mod tests {
         same_hemisphere(&mut rot);
         let tol = Tolerance::default();
         let keys = reduce(&times, &path, &rot, tol, |_, _| true);
+        let keys: Vec<_> = keys.iter().collect();
+        let mut off_samples = 0;
         for w in keys.windows(2) {
-            for k in w[0]..=w[1] {
-                let s = (times[k] - times[w[0]]) / (times[w[1]] - times[w[0]]);
-                assert!(
-                    (path[w[0]].lerp(path[w[1]], s) - path[k]).length()
-                        <= tol.translation_m + 1e-12
-                );
-                assert!(
-                    rot[w[0]].slerp(rot[w[1]], s).angle_between(rot[k]) <= tol.rotation_rad + 1e-9
-                );
+            let ((a, ta, ra), (b, tb, rb)) = (w[0], w[1]);
+            off_samples += usize::from(ta != path[a] || ra != rot[a]);
+            for k in a..=b {
+                let s = (times[k] - times[a]) / (times[b] - times[a]);
+                assert!((ta.lerp(tb, s) - path[k]).length() <= tol.translation_m + 1e-12);
+                assert!(ra.slerp(rb, s).angle_between(rot[k]) <= tol.rotation_rad + 1e-9);
             }
         }
+        // The keys are fitted (off the samples), but the ends are the samples.
+        assert!(off_samples > 0);
+        let last = keys[keys.len() - 1];
+        assert_eq!((last.1, last.2), (path[399], rot[399]));
     }
 
     #[test]
@@ -287,13 +429,12 @@ mod tests {
         );
         // Every vertex on a 5 × 11 × 3 lattice of the box stays within 1 mm at every sample.
         let mut checked = 0;
+        let keys_box: Vec<_> = keys_box.iter().collect();
         for w in keys_box.windows(2) {
-            for k in w[0]..=w[1] {
-                let s = (times[k] - times[w[0]]) / (times[w[1]] - times[w[0]]);
-                let (t, r) = (
-                    path[w[0]].lerp(path[w[1]], s),
-                    rot[w[0]].slerp(rot[w[1]], s),
-                );
+            let ((a, ta, ra), (b, tb, rb)) = (w[0], w[1]);
+            for k in a..=b {
+                let s = (times[k] - times[a]) / (times[b] - times[a]);
+                let (t, r) = (ta.lerp(tb, s), ra.slerp(rb, s));
                 for (i, j, l) in
                     (0..5).flat_map(|i| (0..11).flat_map(move |j| (0..3).map(move |l| (i, j, l))))
                 {

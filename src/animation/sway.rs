@@ -896,11 +896,12 @@ fn reduced(
     let fixed = vec![DVec3::ZERO; local.len()];
     let kept = reduce(times, &fixed, &local, tol, |_, _| true);
     let read = kept
+        .rotations
         .iter()
-        .map(|&k| crate::gltf_writer::as_written(local[k]))
+        .map(|&r| crate::gltf_writer::as_written(r))
         .collect();
-    let times = kept.iter().map(|&k| times[k]).collect();
-    ((times, read), kept.iter().map(|&k| local[k]).collect())
+    let times = kept.indices.iter().map(|&k| times[k]).collect();
+    ((times, read), kept.rotations)
 }
 
 /// What link `link` of `chain` does at each step (relative to the chain's base) at a point
