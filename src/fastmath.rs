@@ -25,23 +25,12 @@ pub fn round(x: f64) -> f64 {
 }
 
 /// `x.round()` (half away from zero) for every finite f32; NaN and infinities pass through.
-/// The sign of a zero result may differ.
+/// The sign of a zero result may differ. Through [`round`]: an f32 widens to f64 exactly, and
+/// its rounded value (an integer of at most 24 significant bits, or x itself) narrows back
+/// exactly, so this is the f32 rounding bit for bit.
 #[inline]
 pub fn round_f32(x: f32) -> f32 {
-    // From 2²³ on every f32 is an integer already.
-    if x.is_nan() || x.abs() >= 8_388_608.0 {
-        return x;
-    }
-    let t = x as i32 as f32;
-    // Exact, as for f64.
-    let f = x - t;
-    if f >= 0.5 {
-        t + 1.0
-    } else if f <= -0.5 {
-        t - 1.0
-    } else {
-        t
-    }
+    round(f64::from(x)) as f32
 }
 
 /// `x.floor()` for every finite f32; NaN and infinities pass through. The sign of a zero

@@ -32,12 +32,7 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();
         let objects = r["objects"].as_object().unwrap();
-        let bones: BTreeSet<&str> = r["bones"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(Value::as_str)
-            .collect();
+        let bones: BTreeSet<&str> = strings(&r["bones"]).collect();
         // A skin's joints (the stem's) are bones of Blender's armature; every other node is an
         // object.
         let joints: BTreeSet<usize> = asset.skins.iter().flat_map(|s| s.joints.clone()).collect();
@@ -63,12 +58,7 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
                 "{name}/{obj}"
             );
         }
-        let actions: Vec<&str> = r["actions"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(Value::as_str)
-            .collect();
+        let actions: Vec<&str> = strings(&r["actions"]).collect();
         for clip in &asset.clips {
             assert!(
                 actions
@@ -89,12 +79,7 @@ fn blender_imports_every_file_with_objects_shape_keys_and_an_action_per_clip() {
 /// when several materials need one; none when the result is uniform), so at most two per
 /// material that has the extension and a texture.
 fn blender_imported_the_images(name: &str, asset: &gltf_reader::Asset, reported: &Value) {
-    let blender: BTreeSet<&str> = reported
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(Value::as_str)
-        .collect();
+    let blender: BTreeSet<&str> = strings(reported).collect();
     let file: BTreeSet<&str> = asset.image_names.iter().map(String::as_str).collect();
     assert_eq!(file.len(), asset.images.len(), "{name}: images named apart");
     assert!(!file.contains(""), "{name}: an unnamed image");
@@ -240,12 +225,7 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");
         three_applied_the_materials(name, &r["materials"]);
         let asset = gltf_reader::load(&glb(name)).unwrap();
-        let three: Vec<&str> = r["names"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(Value::as_str)
-            .collect();
+        let three: Vec<&str> = strings(&r["names"]).collect();
         let table = florigen::species::load(&table_path(name)).unwrap();
         let single = table.single_flower();
         let first = (!single).then_some(0);
@@ -276,17 +256,7 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         let clips = r["clips"].as_array().unwrap();
         assert_eq!(clips.len(), asset.clips.len(), "{name}: clips");
         for ours in &asset.clips {
-            let theirs = clips
-                .iter()
-                .find(|c| c["name"] == ours.name.as_str())
-                .unwrap_or_else(|| panic!("{name}: {} missing", ours.name));
-            let duration = theirs["duration"].as_f64().unwrap();
-            assert!(
-                (duration - ours.duration() as f64).abs() < 1e-4,
-                "{name} {}: three.js {duration} s, ours {}",
-                ours.name,
-                ours.duration()
-            );
+            let theirs = client_clip(name, "three.js", clips, ours, "duration");
             assert_eq!(
                 theirs["tracks"].as_u64().unwrap() as usize,
                 ours.channels.len(),
@@ -507,12 +477,7 @@ fn babylon_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");
         let asset = gltf_reader::load(&glb(name)).unwrap();
-        let names: Vec<&str> = r["names"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(Value::as_str)
-            .collect();
+        let names: Vec<&str> = strings(&r["names"]).collect();
         for node in &asset.nodes {
             assert!(
                 names.contains(&node.name.as_str()),

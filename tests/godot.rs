@@ -329,12 +329,7 @@ fn godot_imports_every_plant_with_its_nodes_and_every_clip_unlooped() {
         let r = &run.results[name];
         let asset = gltf_reader::load(&glb(name)).unwrap();
         assert_eq!(r["scene_root"], name, "{name}: scene named after the file");
-        let nodes: Vec<&str> = r["nodes"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(Value::as_str)
-            .collect();
+        let nodes: Vec<&str> = strings(&r["nodes"]).collect();
         for i in 0..asset.nodes.len() {
             let want = godot_name(&asset, i);
             assert!(
@@ -345,17 +340,7 @@ fn godot_imports_every_plant_with_its_nodes_and_every_clip_unlooped() {
         let clips = r["clips"].as_array().unwrap();
         assert_eq!(clips.len(), asset.clips.len(), "{name}: clips");
         for ours in &asset.clips {
-            let theirs = clips
-                .iter()
-                .find(|c| c["name"] == ours.name.as_str())
-                .unwrap_or_else(|| panic!("{name}: Godot has no clip {}", ours.name));
-            let length = theirs["length"].as_f64().unwrap() as f32;
-            assert!(
-                (length - ours.duration()).abs() < 1e-4,
-                "{name} {}: Godot {length} s, ours {} s",
-                ours.name,
-                ours.duration()
-            );
+            let theirs = client_clip(name, "Godot", clips, ours, "length");
             assert_eq!(theirs["loop"], false, "{name} {} loops", ours.name);
             assert_eq!(
                 theirs["tracks"].as_u64().unwrap() as usize,
@@ -533,12 +518,7 @@ fn compare_clip(plant: &Plant, theirs: &Value, w: &mut Worst, n: &mut Counts) {
     let clip = asset.clip(clip_name).unwrap();
     let frames = floats(&theirs["frames"]);
     let switches = switched(clip);
-    let nearest: BTreeSet<&str> = theirs["nearest"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter_map(Value::as_str)
-        .collect();
+    let nearest: BTreeSet<&str> = strings(&theirs["nearest"]).collect();
     let want: BTreeSet<String> = switches.iter().map(|&i| godot_name(asset, i)).collect();
     assert_eq!(
         nearest,

@@ -263,12 +263,8 @@ fn three_js_plays_every_skinned_clip_where_our_sampler_does() {
         let clips = r["clips"].as_array().unwrap();
         assert_eq!(clips.len(), asset.clips.len(), "{name}: clips");
         for ours in &asset.clips {
-            let theirs = clips
-                .iter()
-                .find(|c| c["name"] == ours.name.as_str())
-                .unwrap_or_else(|| panic!("{name}: {} missing", ours.name));
+            let theirs = client_clip(name, "three.js", clips, ours, "duration");
             let duration = ours.duration();
-            assert!((theirs["duration"].as_f64().unwrap() - duration as f64).abs() < 1e-4);
             assert_eq!(
                 theirs["tracks"],
                 ours.channels.len(),

@@ -257,3 +257,37 @@ pub fn factor(
 ) -> Option<f64> {
     extensions.get(extension)?.get(field)?.as_f64()
 }
+
+/// The strings of a JSON array a client reported (node, action or morph names).
+pub fn strings(list: &serde_json::Value) -> impl Iterator<Item = &str> {
+    list.as_array()
+        .unwrap_or_else(|| panic!("a client's list is not a JSON array: {list}"))
+        .iter()
+        .filter_map(serde_json::Value::as_str)
+}
+
+/// The clip a client reported under our clip's name, with its length (the client's field
+/// `length_field`, s) checked against ours within 0.1 ms: one frame is 17–33 ms, so a client
+/// that dropped or added one would fail, while f32 times read back pass.
+pub fn client_clip<'a>(
+    species: &str,
+    client: &str,
+    clips: &'a [serde_json::Value],
+    ours: &florigen::gltf_reader::ClipData,
+    length_field: &str,
+) -> &'a serde_json::Value {
+    let theirs = clips
+        .iter()
+        .find(|c| c["name"] == ours.name.as_str())
+        .unwrap_or_else(|| panic!("{species}: {client} has no clip {}", ours.name));
+    let length = theirs[length_field]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{species} {}: {client} gave no {length_field}", ours.name));
+    assert!(
+        (length - f64::from(ours.duration())).abs() < 1e-4,
+        "{species} {}: {client} {length} s, ours {} s",
+        ours.name,
+        ours.duration()
+    );
+    theirs
+}
