@@ -280,7 +280,7 @@ fn obstacles(
     let mut capsules = chain(&plant.stem_axis, &|p| p);
     let mut links: Vec<Option<usize>> = (0..capsules.len()).map(Some).collect();
     for (a, (side, &link)) in plant.axes.iter().zip(&anchors.axes).enumerate() {
-        if side.placement.name.starts_with("petiole") {
+        if side.kind == crate::geometry::plant::AxisKind::Petiole {
             continue;
         }
         let shape = &plant.axis_shapes[side.shape].shape;

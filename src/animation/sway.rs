@@ -95,7 +95,7 @@ impl Anchors {
 /// not (its bending is its leaf's flutter spring, `physics::flutter`'s petiole attachment: a
 /// chain would count that compliance twice).
 pub fn bends(side: &crate::geometry::plant::SideAxis) -> bool {
-    !side.placement.name.starts_with("petiole")
+    side.kind != crate::geometry::plant::AxisKind::Petiole
 }
 
 /// The link whose segment lies nearest to `p` (the upper one where two meet).

@@ -125,10 +125,21 @@ pub struct LeafSite {
 pub struct SideAxis {
     /// Node name (`branch.<b>`, `pedicel.<k>`, `petiole.<i>`), position and turn of its frame.
     pub placement: Placement,
+    /// What the axis is (the name says it too, but code decides by this).
+    pub kind: AxisKind,
     /// Index into `PlantGeometry::axis_shapes`.
     pub shape: usize,
     /// The table field that gives it, for refusals.
     pub field: String,
+}
+
+/// What a side axis carries: the sway and the fall treat a petiole apart (its bending is its
+/// leaf's flutter spring).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AxisKind {
+    Branch,
+    Pedicel,
+    Petiole,
 }
 
 /// One side-axis shape and its tube, shared by the axes of one spec.
@@ -267,7 +278,7 @@ impl HabitBuilder<'_> {
 
     fn axis(
         &mut self,
-        name: String,
+        (name, kind): (String, AxisKind),
         frame: &AxisFrame,
         azimuth: f64,
         shape: usize,
@@ -280,6 +291,7 @@ impl HabitBuilder<'_> {
                 rotation: frame.turned(azimuth),
                 scale: 1.0,
             },
+            kind,
             shape,
             field,
         });
@@ -300,7 +312,7 @@ impl HabitBuilder<'_> {
             let shape = self.shape(&name, &branch.axis);
             let frame = axis::stem_frame(self.stem, branch.at * length);
             let axis = self.axis(
-                name,
+                (name, AxisKind::Branch),
                 &frame,
                 branch.azimuth_deg,
                 shape,
@@ -354,7 +366,7 @@ impl HabitBuilder<'_> {
                 continue;
             };
             let pedicel = self.axis(
-                crate::names::pedicel(prefix),
+                (crate::names::pedicel(prefix), AxisKind::Pedicel),
                 &frame,
                 azimuth,
                 shape,
@@ -399,7 +411,13 @@ impl HabitBuilder<'_> {
             let (translation, petiole) = match petiole_shape {
                 Some(shape) => {
                     let name = crate::names::petiole(i);
-                    let axis = me.axis(name, &frame, 0.0, shape, "leaves.petiole".into());
+                    let axis = me.axis(
+                        (name, AxisKind::Petiole),
+                        &frame,
+                        0.0,
+                        shape,
+                        "leaves.petiole".into(),
+                    );
                     me.axes[axis].placement.rotation = rotation;
                     let tip = me.shapes[shape].shape.tip(&me.axes[axis].placement);
                     (tip.origin, Some(axis))
