@@ -9,12 +9,14 @@
 //! keeps a similar number of keys with a quadratic worst case. Every kept span is checked, so
 //! the tolerance holds by construction.
 //!
-//! Keys lie at sample times, but a key's value is fitted: the span's end is first tried at the
-//! least-squares fit of the samples inside it (its start fixed at the previous key), which puts
-//! the line through the middle of a curving path instead of on its end, so the same bound
-//! reaches farther; where the fit fails the check the sample itself is tried. The first and
-//! last keys are the samples, so reduced pieces of one motion (held, released, at rest) meet
-//! where their samples do. The check is on the fitted values, at every sample.
+//! Keys lie at sample times, but their values may be fitted: a span's end at the least-squares
+//! fit of the samples inside it (its start fixed at the previous key) puts the line through the
+//! middle of a curving path instead of on its end, so the same bound reaches farther. A fitted
+//! key starts the next span off the path, which a motion of short irregular spans (the breeze's
+//! leaf flutter) pays for, so the motion is reduced both ways and the placement with fewer keys
+//! kept (the samples' on a tie). The first and last keys are the samples, so reduced pieces of
+//! one motion (held, released, at rest) meet where their samples do. The check is on the keys
+//! as written, at every sample (a key at its sample stands for it exactly).
 
 use glam::{DQuat, DVec3};
 
@@ -227,7 +229,12 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
         // Between samples k and k + 1 the interpolation moves a vertex by at most the span's
         // own motion times the fraction of the span: with the error at k, a bound half-way.
         let span = (to.0 - from.0).length() + from.1.angle_between(to.1) * self.tol.vertex_reach_m;
+        // A key at its sample stands for it exactly and is not asked about (as the samples
+        // are not); a fitted key is judged as any interpolated pose.
         let at_sample = |k: usize| {
+            if (k == a && from == self.sample(a)) || (k == b && to == self.sample(b)) {
+                return Some(0.0);
+            }
             let pose = self.pose(start, end, times[k]);
             let error = self.error(k, pose)?;
             (self.clear(k, error) || (self.allowed)(times[k], pose.0, pose.1)).then_some(error)
@@ -249,17 +256,20 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
     /// Keys within the tolerance, placed greedily: from each key, gallop out (2, 4, 8 …
     /// samples) while the span fits, then bisect between the last span that fitted and the
     /// first that did not: O(n log n) checks rather than the O(n²) of extending one sample at
-    /// a time. Adjacent samples always make a span (ended at the sample). With `fit`, a span's
-    /// end is first tried at [`Spans::fitted_end`], then at the sample; the last key is the
-    /// last sample.
+    /// a time. Adjacent samples always make a span (ended at the sample). With `fit`, a longer
+    /// span ends at [`Spans::fitted_end`]; the last key is the last sample.
     fn greedy(&self, fit: bool) -> Keys {
         let n = self.times.len();
         let end_that_fits = |start: (usize, Pose), b: usize| -> Option<Pose> {
-            let fitted = (fit && b < n - 1).then(|| self.fitted_end(start, b));
-            fitted
-                .into_iter()
-                .chain(std::iter::once(self.sample(b)))
-                .find(|&to| self.fits(start, (b, to)))
+            // Fitted ends only, but for the last key and a span of one sample (which always
+            // fits at the sample): trying the sample after a failed fit costs about a third
+            // more checks and changed the files by −0.4 % to +0.1 % (lotus, gardenia).
+            let to = if fit && b < n - 1 && b > start.0 + 1 {
+                self.fitted_end(start, b)
+            } else {
+                self.sample(b)
+            };
+            self.fits(start, (b, to)).then_some(to)
         };
         let mut keys = self.at_samples(vec![0]);
         let mut anchor = (0, self.sample(0));
