@@ -22,6 +22,7 @@ use crate::geometry::plant::{AxisRef, Placement, PlantGeometry};
 use crate::geometry::Surface;
 use crate::physics::flutter::{self, Attachment, Base, FlutterRecord, LeafPlate};
 use crate::physics::sway::{self, Chain, Drag, Load, SwayError, SwayRecord};
+use crate::physics::wind::FixedPoint;
 use crate::physics::{Beaufort, Wind};
 use crate::species::SpeciesTable;
 use glam::{DQuat, DVec3};
@@ -1205,10 +1206,11 @@ fn side_winds(
             })
         })
         .collect();
+    let fixed: Vec<FixedPoint> = points.iter().map(|&p| wind.fixed_point(p)).collect();
     (0..spans)
         .map(|s| {
             let t = (s * sway::WIND_SPAN_STEPS) as f64 * sway::SWAY_STEP_S;
-            let sampled: Vec<DVec3> = points.iter().map(|&p| wind.at(p, t)).collect();
+            let sampled: Vec<DVec3> = fixed.iter().map(|p| wind.at_fixed(p, t)).collect();
             source
                 .iter()
                 .zip(&targets)

@@ -20,6 +20,7 @@
 //! well below 2 (at most ~0.2 here).
 
 use super::flutter::Base;
+use super::wind::FixedPoint;
 use super::{Wind, AIR_DENSITY, GRAVITY};
 use glam::{DQuat, DVec3};
 
@@ -135,6 +136,12 @@ impl Matrix {
             .map(|i| (0..self.n).map(|j| self.at(i, j) * x[j]).sum())
             .collect()
     }
+    /// [`Matrix::mul`] into `out`, the same sums.
+    fn mul_into(&self, x: &[f64], out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (0..self.n).map(|j| self.at(i, j) * x[j]).sum();
+        }
+    }
     fn combine(&self, s: f64, other: &Matrix, t: f64) -> Matrix {
         Matrix {
             n: self.n,
@@ -181,6 +188,44 @@ fn solve(l: &Matrix, b: &[f64]) -> Vec<f64> {
         x[i] = (y[i] - (i + 1..n).map(|k| l.at(k, i) * x[k]).sum::<f64>()) / l.at(i, i);
     }
     x
+}
+
+/// [`solve`] into `x`, its forward substitution in `y`: the same sums, no allocation.
+fn solve_into(l: &Matrix, b: &[f64], y: &mut [f64], x: &mut [f64]) {
+    let n = l.n;
+    for i in 0..n {
+        y[i] = (b[i] - (0..i).map(|k| l.at(i, k) * y[k]).sum::<f64>()) / l.at(i, i);
+    }
+    for i in (0..n).rev() {
+        x[i] = (y[i] - (i + 1..n).map(|k| l.at(k, i) * x[k]).sum::<f64>()) / l.at(i, i);
+    }
+}
+
+/// The buffers one Newmark step of [`Chain::simulate_on`] works in, one per degree of
+/// freedom each, allocated once per simulation.
+struct StepScratch {
+    mass_part: Vec<f64>,
+    damp_part: Vec<f64>,
+    mm: Vec<f64>,
+    cc: Vec<f64>,
+    rhs: Vec<f64>,
+    forward: Vec<f64>,
+    next: Vec<f64>,
+}
+
+impl StepScratch {
+    fn new(dofs: usize) -> StepScratch {
+        let zeros = || vec![0.0; dofs];
+        StepScratch {
+            mass_part: zeros(),
+            damp_part: zeros(),
+            mm: zeros(),
+            cc: zeros(),
+            rhs: zeros(),
+            forward: zeros(),
+            next: zeros(),
+        }
+    }
 }
 
 /// Eigenvalues of a symmetric matrix by cyclic Jacobi rotations, ascending.
@@ -524,17 +569,24 @@ impl Chain {
         // The wind at every load at span s (time s · WIND_SPAN_STEPS · dt): sampled here, or
         // taken from the carrier's samples.
         let sampled = carrier.and_then(|c| c.winds);
+        // Each load's mean wind and turbulence scale, worked out once (the same numbers as
+        // `Wind::at` works out at every sample).
+        let fixed: Vec<FixedPoint> = match sampled {
+            Some(_) => Vec::new(),
+            None => self.loads.iter().map(|l| wind.fixed_point(l.point)).collect(),
+        };
         let winds_at = |s: usize| -> Vec<DVec3> {
             match sampled {
                 Some(spans) => spans[s.min(spans.len() - 1)].clone(),
                 None => {
                     let t = (s * WIND_SPAN_STEPS) as f64 * dt;
-                    self.loads.iter().map(|l| wind.at(l.point, t)).collect()
+                    fixed.iter().map(|p| wind.at_fixed(p, t)).collect()
                 }
             }
         };
-        let forces_at = |winds: &[DVec3], rate: &[f64], n: usize| -> Vec<f64> {
-            let mut f = vec![0.0; rate.len()];
+        // Into `f` (zeroed here), so that the step loop allocates nothing per step.
+        let forces_into = |f: &mut [f64], winds: &[DVec3], rate: &[f64], n: usize| {
+            f.fill(0.0);
             let base = carrier.map(|c| (c.attach, (c.motion)(n)));
             for ((load, jac), w) in self.loads.iter().zip(&jacobians).zip(winds) {
                 let mut v: DVec3 = jac.iter().map(|&(i, j)| j * rate[i]).sum();
@@ -552,24 +604,29 @@ impl Chain {
                     f[i] += j.dot(force);
                 }
             }
-            f
         };
+        let dofs = q.len();
+        let mut f = vec![0.0; dofs];
         let mut span = (winds_at(0), winds_at(1));
-        let f0 = forces_at(&span.0, &rate, 0);
+        forces_into(&mut f, &span.0, &rate, 0);
         let kq = k.mul(&q);
         let mut acc = solve(
             &lm,
-            &f0.iter().zip(&kq).map(|(f, s)| f - s).collect::<Vec<_>>(),
+            &f.iter().zip(&kq).map(|(f, s)| f - s).collect::<Vec<_>>(),
         );
         let steps = (duration_s / dt).ceil() as usize;
         let mut record = SwayRecord {
             dt,
-            q: vec![q.clone()],
-            rate: vec![rate.clone()],
+            q: Vec::with_capacity(steps + 1),
+            rate: Vec::with_capacity(steps + 1),
             axes: self.axes,
             span_winds: vec![span.0.clone(), span.1.clone()],
         };
+        record.q.push(q.clone());
+        record.rate.push(rate.clone());
         let mut winds = span.0.clone();
+        let mut scratch = StepScratch::new(dofs);
+        let (a0, v0, c0) = (4.0 / (dt * dt), 4.0 / dt, 2.0 / dt);
         for n in 1..=steps {
             let within = n % WIND_SPAN_STEPS;
             if within == 0 {
@@ -581,23 +638,32 @@ impl Chain {
             for (w, (a, b)) in winds.iter_mut().zip(span.0.iter().zip(&span.1)) {
                 *w = a.lerp(*b, s);
             }
-            let f = forces_at(&winds, &rate, n);
-            let a0 = 4.0 / (dt * dt);
-            let mass_part: Vec<f64> = (0..q.len())
-                .map(|i| a0 * q[i] + 4.0 / dt * rate[i] + acc[i])
-                .collect();
-            let damp_part: Vec<f64> = (0..q.len()).map(|i| 2.0 / dt * q[i] + rate[i]).collect();
-            let (mm, cc) = (m.mul(&mass_part), c.mul(&damp_part));
-            let rhs: Vec<f64> = (0..q.len()).map(|i| f[i] + mm[i] + cc[i]).collect();
-            let next = solve(&lk, &rhs);
-            let next_rate: Vec<f64> = (0..q.len())
-                .map(|i| 2.0 / dt * (next[i] - q[i]) - rate[i])
-                .collect();
-            acc = (0..q.len())
-                .map(|i| 4.0 / (dt * dt) * (next[i] - q[i]) - 4.0 / dt * rate[i] - acc[i])
-                .collect();
-            q = next;
-            rate = next_rate;
+            forces_into(&mut f, &winds, &rate, n);
+            let StepScratch {
+                mass_part,
+                damp_part,
+                mm,
+                cc,
+                rhs,
+                forward,
+                next,
+            } = &mut scratch;
+            for i in 0..dofs {
+                mass_part[i] = a0 * q[i] + v0 * rate[i] + acc[i];
+                damp_part[i] = c0 * q[i] + rate[i];
+            }
+            m.mul_into(mass_part, mm);
+            c.mul_into(damp_part, cc);
+            for i in 0..dofs {
+                rhs[i] = f[i] + mm[i] + cc[i];
+            }
+            solve_into(&lk, rhs, forward, next);
+            for i in 0..dofs {
+                let (moved, was) = (next[i] - q[i], rate[i]);
+                rate[i] = c0 * moved - was;
+                acc[i] = a0 * moved - v0 * was - acc[i];
+                q[i] = next[i];
+            }
             record.q.push(q.clone());
             record.rate.push(rate.clone());
         }

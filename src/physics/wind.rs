@@ -104,6 +104,17 @@ pub const MODES_PER_COMPONENT: usize = 24;
 /// only make phases huge.
 const CAUCHY_TAIL_CUT: f64 = 1e3;
 
+/// A point the wind is sampled at over time, with what does not depend on the time
+/// ([`Wind::fixed_point`]).
+#[derive(Clone, Copy, Debug)]
+pub struct FixedPoint {
+    pub point: DVec3,
+    /// The mean wind there, m/s.
+    pub mean: DVec3,
+    /// [`Wind::turbulence_scale`] at its height.
+    pub turbulence_scale: f64,
+}
+
 /// One random Fourier mode: amplitude·cos(k·x + ν·t + φ), with ν = ω − k·U_r the frequency
 /// at a fixed point of a mode that decays at ω in the frame moving with the mean wind.
 #[derive(Clone, Copy, Debug)]
@@ -277,6 +288,22 @@ impl Wind {
     pub fn speed_bound_below(&self, z: f64) -> f64 {
         let modes: f64 = self.field.amplitude.iter().map(|a| a.length()).sum();
         (self.mean_speed(z) + modes * (1.0 + 1e-6) + self.uniform.length()) * (1.0 + 1e-6)
+    }
+
+    /// What [`Wind::at`] works out at a point whatever the time: its mean wind and how much
+    /// of the turbulence is left there (a logarithm or three), for a point sampled at many
+    /// times.
+    pub fn fixed_point(&self, p: DVec3) -> FixedPoint {
+        FixedPoint {
+            point: p,
+            mean: self.direction * self.mean_speed(p.y),
+            turbulence_scale: self.turbulence_scale(p.y),
+        }
+    }
+
+    /// [`Wind::at`] at a fixed point: the same velocity, bit for bit.
+    pub fn at_fixed(&self, p: &FixedPoint, t: f64) -> DVec3 {
+        p.mean + self.gust(p.point, t) * p.turbulence_scale + self.uniform
     }
 
     /// Wind velocity at a world point and time, m/s (+Y up).
