@@ -509,12 +509,33 @@ pub struct SwayRecord {
     /// The wind at every load's rest point every [`WIND_SPAN_STEPS`] steps from t = 0 (what
     /// the steps between interpolate), m/s: the leaves riding on the chain flutter in it.
     pub span_winds: Vec<Vec<DVec3>>,
+    /// [`SwayRecord::rotation`] of every link at every sample, sample-major, worked out once:
+    /// every leaf riding on a link asks for it at every step.
+    rotations: Vec<DQuat>,
 }
 
 impl SwayRecord {
     /// World rotation of `link` at sample `k`: the exact rotation of its rotation vector.
     pub fn rotation(&self, k: usize, link: usize) -> DQuat {
-        DQuat::from_scaled_axis(rotation_vector(&self.axes, &self.q[k], link))
+        self.rotations[k * self.links() + link]
+    }
+
+    /// Links of the chain recorded (two rotations each).
+    pub fn links(&self) -> usize {
+        self.q.first().map_or(0, |q| q.len() / 2)
+    }
+
+    /// Fills [`SwayRecord::rotation`]'s table from `q`.
+    fn with_rotations(mut self) -> SwayRecord {
+        let links = self.links();
+        self.rotations = self
+            .q
+            .iter()
+            .flat_map(|q| {
+                (0..links).map(|j| DQuat::from_scaled_axis(rotation_vector(&self.axes, q, j)))
+            })
+            .collect();
+        self
     }
 }
 
@@ -621,6 +642,7 @@ impl Chain {
             rate: Vec::with_capacity(steps + 1),
             axes: self.axes,
             span_winds: vec![span.0.clone(), span.1.clone()],
+            rotations: Vec::new(),
         };
         record.q.push(q.clone());
         record.rate.push(rate.clone());
@@ -667,7 +689,7 @@ impl Chain {
             record.q.push(q.clone());
             record.rate.push(rate.clone());
         }
-        Ok(record)
+        Ok(record.with_rotations())
     }
 
     /// Rayleigh damping C = αM + βK with the damping ratio at the first two modes.
