@@ -594,7 +594,11 @@ impl Chain {
         // `Wind::at` works out at every sample).
         let fixed: Vec<FixedPoint> = match sampled {
             Some(_) => Vec::new(),
-            None => self.loads.iter().map(|l| wind.fixed_point(l.point)).collect(),
+            None => self
+                .loads
+                .iter()
+                .map(|l| wind.fixed_point(l.point))
+                .collect(),
         };
         let winds_at = |s: usize| -> Vec<DVec3> {
             match sampled {
@@ -822,6 +826,49 @@ mod tests {
     fn cantilever_f1_hz(length: f64, radius: f64) -> f64 {
         1.875f64.powi(2) / std::f64::consts::TAU
             * (ei(radius) / (mass_per_length(radius) * length.powi(4))).sqrt()
+    }
+
+    #[test]
+    fn the_steps_buffered_products_and_solves_are_the_allocating_ones_bit_for_bit() {
+        let chain = rod(0.6, 0.004, 0.01);
+        let (m, k) = (chain.mass_matrix(), chain.stiffness_matrix());
+        let keff = k.combine(1.0, &m, 4.0 / (SWAY_STEP_S * SWAY_STEP_S));
+        let l = cholesky(&keff).expect("positive definite");
+        let n = chain.dofs();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.77).sin() * 1e-3).collect();
+        let (mut y, mut x, mut product) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        solve_into(&l, &b, &mut y, &mut x);
+        keff.mul_into(&b, &mut product);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&x), bits(&solve(&l, &b)));
+        assert_eq!(bits(&product), bits(&keff.mul(&b)));
+        // And the solve solves: K_eff x = b.
+        for (kx, b) in keff.mul(&x).iter().zip(&b) {
+            assert!((kx - b).abs() < 1e-12 * b.abs().max(1e-3), "{kx} vs {b}");
+        }
+    }
+
+    #[test]
+    fn a_records_rotation_table_is_the_rotation_of_each_links_rotation_vector() {
+        let chain = rod(0.6, 0.004, 0.01);
+        let record = chain
+            .simulate(&Wind::new(crate::physics::Beaufort::Strong, 3), 0.5)
+            .expect("sways");
+        assert_eq!(record.links(), 5);
+        let mut largest = 0.0f64;
+        for (k, q) in record.q.iter().enumerate() {
+            for j in 0..5 {
+                let exact = DQuat::from_scaled_axis(rotation_vector(&record.axes, q, j));
+                let table = record.rotation(k, j);
+                assert_eq!(
+                    table.to_array().map(f64::to_bits),
+                    exact.to_array().map(f64::to_bits)
+                );
+                largest = largest.max(exact.angle_between(DQuat::IDENTITY));
+            }
+        }
+        // The strong breeze bends the rod: the table holds more than the identity.
+        assert!(largest > 1e-3, "{largest} rad");
     }
 
     #[test]

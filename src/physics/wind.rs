@@ -706,6 +706,31 @@ mod tests {
     }
 
     #[test]
+    fn the_wind_at_a_fixed_point_is_the_wind_at_it_bit_for_bit() {
+        let mut winds: Vec<Wind> = Beaufort::ALL.iter().map(|&b| Wind::new(b, 7)).collect();
+        winds.push(Wind::uniform(DVec3::new(0.3, -0.1, 0.2)));
+        let mut checked = 0;
+        for wind in &winds {
+            // Heights below the roughness (no turbulence, no mean wind) up to above the
+            // reference height (the whole turbulence).
+            for &y in &[-0.1, 0.0, GRASS_ROUGHNESS_M, 0.02, 0.1, 0.35, 0.8, 3.0] {
+                let p = DVec3::new(0.13, y, -0.07);
+                let fixed = wind.fixed_point(p);
+                for k in 0..200 {
+                    let t = k as f64 * 0.0137;
+                    let (a, b) = (wind.at(p, t), wind.at_fixed(&fixed, t));
+                    assert_eq!(
+                        a.to_array().map(f64::to_bits),
+                        b.to_array().map(f64::to_bits)
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 4 * 8 * 200);
+    }
+
+    #[test]
     fn the_cosines_in_lanes_are_the_scalar_cosines_bit_for_bit() {
         // Angles of every size, ties of the quarter-turn rounding (θ·2/π exactly n + ½, where
         // the lanes' shift rounds to even and `fastmath::round` away from zero) and angles the
