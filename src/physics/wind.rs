@@ -106,13 +106,15 @@ const CAUCHY_TAIL_CUT: f64 = 1e3;
 
 /// A point the wind is sampled at over time, with what does not depend on the time
 /// ([`Wind::fixed_point`]).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct FixedPoint {
     pub point: DVec3,
     /// The mean wind there, m/s.
     pub mean: DVec3,
     /// [`Wind::turbulence_scale`] at its height.
     pub turbulence_scale: f64,
+    /// Each mode's k·x there, rad.
+    spatial: Vec<f64>,
 }
 
 /// One random Fourier mode: amplitude·cos(k·x + ν·t + φ), with ν = ω − k·U_r the frequency
@@ -255,6 +257,20 @@ impl Wind {
     /// time, m/s: one cosine per mode.
     pub fn gust(&self, p: DVec3, t: f64) -> DVec3 {
         let f = &self.field;
+        self.sum_modes(|i| f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z + f.nu[i] * t + f.phase[i])
+    }
+
+    /// [`Wind::gust`] at a fixed point: each mode's k·x taken from `p` (summed in the same
+    /// order, so the same angle and the same velocity bit for bit).
+    fn gust_fixed(&self, p: &FixedPoint, t: f64) -> DVec3 {
+        let f = &self.field;
+        self.sum_modes(|i| p.spatial[i] + f.nu[i] * t + f.phase[i])
+    }
+
+    /// Σ amplitude·cos(arg(i)) over the modes.
+    #[inline(always)]
+    fn sum_modes(&self, arg: impl Fn(usize) -> f64) -> DVec3 {
+        let f = &self.field;
         let mut value = DVec3::ZERO;
         // The cosines in chunks of eight, in mode order, each mode's term added in turn: the
         // same sum as one mode at a time, from flat arrays the compiler can keep in registers
@@ -262,8 +278,6 @@ impl Wind {
         let mut cosines = [0.0f64; LANES];
         for start in (0..f.nu.len()).step_by(LANES) {
             let end = (start + LANES).min(f.nu.len());
-            let arg =
-                |i: usize| f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z + f.nu[i] * t + f.phase[i];
             if end - start == LANES {
                 let mut theta = [0.0f64; LANES];
                 for (j, th) in theta.iter_mut().enumerate() {
@@ -290,20 +304,24 @@ impl Wind {
         (self.mean_speed(z) + modes * (1.0 + 1e-6) + self.uniform.length()) * (1.0 + 1e-6)
     }
 
-    /// What [`Wind::at`] works out at a point whatever the time: its mean wind and how much
-    /// of the turbulence is left there (a logarithm or three), for a point sampled at many
-    /// times.
+    /// What [`Wind::at`] works out at a point whatever the time: its mean wind, how much of
+    /// the turbulence is left there (a logarithm or three) and each mode's k·x, for a point
+    /// sampled at many times (a load of the sway's chains, every 20 ms).
     pub fn fixed_point(&self, p: DVec3) -> FixedPoint {
+        let f = &self.field;
         FixedPoint {
             point: p,
             mean: self.direction * self.mean_speed(p.y),
             turbulence_scale: self.turbulence_scale(p.y),
+            spatial: (0..f.nu.len())
+                .map(|i| f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z)
+                .collect(),
         }
     }
 
     /// [`Wind::at`] at a fixed point: the same velocity, bit for bit.
     pub fn at_fixed(&self, p: &FixedPoint, t: f64) -> DVec3 {
-        p.mean + self.gust(p.point, t) * p.turbulence_scale + self.uniform
+        p.mean + self.gust_fixed(p, t) * p.turbulence_scale + self.uniform
     }
 
     /// Wind velocity at a world point and time, m/s (+Y up).
