@@ -104,6 +104,19 @@ pub const MODES_PER_COMPONENT: usize = 24;
 /// only make phases huge.
 const CAUCHY_TAIL_CUT: f64 = 1e3;
 
+/// A point the wind is sampled at over time, with what does not depend on the time
+/// ([`Wind::fixed_point`]).
+#[derive(Clone, Debug)]
+pub struct FixedPoint {
+    pub point: DVec3,
+    /// The mean wind there, m/s.
+    pub mean: DVec3,
+    /// [`Wind::turbulence_scale`] at its height.
+    pub turbulence_scale: f64,
+    /// Each mode's k·x there, rad.
+    spatial: Vec<f64>,
+}
+
 /// One random Fourier mode: amplitude·cos(k·x + ν·t + φ), with ν = ω − k·U_r the frequency
 /// at a fixed point of a mode that decays at ω in the frame moving with the mean wind.
 #[derive(Clone, Copy, Debug)]
@@ -244,6 +257,20 @@ impl Wind {
     /// time, m/s: one cosine per mode.
     pub fn gust(&self, p: DVec3, t: f64) -> DVec3 {
         let f = &self.field;
+        self.sum_modes(|i| f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z + f.nu[i] * t + f.phase[i])
+    }
+
+    /// [`Wind::gust`] at a fixed point: each mode's k·x taken from `p` (summed in the same
+    /// order, so the same angle and the same velocity bit for bit).
+    fn gust_fixed(&self, p: &FixedPoint, t: f64) -> DVec3 {
+        let f = &self.field;
+        self.sum_modes(|i| p.spatial[i] + f.nu[i] * t + f.phase[i])
+    }
+
+    /// Σ amplitude·cos(arg(i)) over the modes.
+    #[inline(always)]
+    fn sum_modes(&self, arg: impl Fn(usize) -> f64) -> DVec3 {
+        let f = &self.field;
         let mut value = DVec3::ZERO;
         // The cosines in chunks of eight, in mode order, each mode's term added in turn: the
         // same sum as one mode at a time, from flat arrays the compiler can keep in registers
@@ -251,8 +278,6 @@ impl Wind {
         let mut cosines = [0.0f64; LANES];
         for start in (0..f.nu.len()).step_by(LANES) {
             let end = (start + LANES).min(f.nu.len());
-            let arg =
-                |i: usize| f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z + f.nu[i] * t + f.phase[i];
             if end - start == LANES {
                 let mut theta = [0.0f64; LANES];
                 for (j, th) in theta.iter_mut().enumerate() {
@@ -277,6 +302,26 @@ impl Wind {
     pub fn speed_bound_below(&self, z: f64) -> f64 {
         let modes: f64 = self.field.amplitude.iter().map(|a| a.length()).sum();
         (self.mean_speed(z) + modes * (1.0 + 1e-6) + self.uniform.length()) * (1.0 + 1e-6)
+    }
+
+    /// What [`Wind::at`] works out at a point whatever the time: its mean wind, how much of
+    /// the turbulence is left there (a logarithm or three) and each mode's k·x, for a point
+    /// sampled at many times (a load of the sway's chains, every 20 ms).
+    pub fn fixed_point(&self, p: DVec3) -> FixedPoint {
+        let f = &self.field;
+        FixedPoint {
+            point: p,
+            mean: self.direction * self.mean_speed(p.y),
+            turbulence_scale: self.turbulence_scale(p.y),
+            spatial: (0..f.nu.len())
+                .map(|i| f.kx[i] * p.x + f.ky[i] * p.y + f.kz[i] * p.z)
+                .collect(),
+        }
+    }
+
+    /// [`Wind::at`] at a fixed point: the same velocity, bit for bit.
+    pub fn at_fixed(&self, p: &FixedPoint, t: f64) -> DVec3 {
+        p.mean + self.gust_fixed(p, t) * p.turbulence_scale + self.uniform
     }
 
     /// Wind velocity at a world point and time, m/s (+Y up).
@@ -676,6 +721,31 @@ mod tests {
             checked += 1;
         }
         assert_eq!(checked, 400_000);
+    }
+
+    #[test]
+    fn the_wind_at_a_fixed_point_is_the_wind_at_it_bit_for_bit() {
+        let mut winds: Vec<Wind> = Beaufort::ALL.iter().map(|&b| Wind::new(b, 7)).collect();
+        winds.push(Wind::uniform(DVec3::new(0.3, -0.1, 0.2)));
+        let mut checked = 0;
+        for wind in &winds {
+            // Heights below the roughness (no turbulence, no mean wind) up to above the
+            // reference height (the whole turbulence).
+            for &y in &[-0.1, 0.0, GRASS_ROUGHNESS_M, 0.02, 0.1, 0.35, 0.8, 3.0] {
+                let p = DVec3::new(0.13, y, -0.07);
+                let fixed = wind.fixed_point(p);
+                for k in 0..200 {
+                    let t = k as f64 * 0.0137;
+                    let (a, b) = (wind.at(p, t), wind.at_fixed(&fixed, t));
+                    assert_eq!(
+                        a.to_array().map(f64::to_bits),
+                        b.to_array().map(f64::to_bits)
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 4 * 8 * 200);
     }
 
     #[test]
