@@ -450,6 +450,14 @@ fn fall_in(
         petals.extend(fall_one(&bodies[k], release_s, table, &mut world)?);
     }
     petals.sort_by(|a, b| a.node.cmp(&b.node));
+    // The leaves' flutter against the petals still on their flowers (their releases known now).
+    world
+        .sway
+        .meet_flowers(table, plant, &world.wind, &petals)
+        .map_err(|source| FallError::Sway {
+            clip: world.clip.clone(),
+            source,
+        })?;
     Ok(FallResult {
         wind: wind_kind,
         petals,

@@ -6,6 +6,7 @@
 
 pub mod bloom;
 pub mod fall;
+pub mod flutter_contact;
 pub mod keyframes;
 pub mod seasons;
 pub mod sway;

@@ -16,6 +16,8 @@
 //! `lifecycle` holds that pose until its fall begins and then plays the same sway, so a petal's
 //! release sees the same flower in both clips.
 
+use super::fall::PetalFall;
+use super::flutter_contact;
 use super::keyframes::{reduce, same_hemisphere, Tolerance};
 use super::{Interpolation, Track, TrackValues};
 use crate::geometry::plant::{AxisRef, Placement, PlantGeometry};
@@ -381,6 +383,8 @@ pub struct Sway {
     pub leaves: Vec<LeafSway>,
     /// Per bending side axis (`anchors.sides` order), its own chain's sway.
     pub sides: Vec<SideSway>,
+    /// Steps of [`sway::SWAY_STEP_S`] the sway and the leaves' flutter were simulated for.
+    pub steps: usize,
     /// Link poses already worked out (see [`PoseCache`]).
     poses: PoseCache,
 }
@@ -424,6 +428,8 @@ pub struct LeafSway {
     /// Its largest turn about its attachment over the clip, rad, and the largest excursion of
     /// a vertex that gives, m (|θ| × reach).
     pub peak_turn_rad: f64,
+    /// The simulated turn its keys were reduced from.
+    pub record: FlutterRecord,
 }
 
 /// A rigid map of plant-frame points, p ↦ rotation·p + translation.
@@ -555,26 +561,16 @@ impl Sway {
             anchors: &anchors,
             sides: &sides,
         };
-        // Every stage's vertices, in a leaf's frame at unit scale.
-        let unit_box = plant
-            .leaves
-            .surfaces
-            .iter()
-            .flat_map(|s| &s.positions)
-            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), v| {
-                (lo.min(v.as_dvec3()), hi.max(v.as_dvec3()))
-            });
+        let unit_box = leaf_unit_box(plant);
         let leaves = leaf_plates(plant)
             .into_iter()
             .enumerate()
             .map(|(i, (plate, attach))| {
                 let rest = &plant.leaves.placements[i];
+                let at = (attach, anchors.leaves[i]);
                 context
-                    .flutter(plate, attach, anchors.leaves[i], rest, unit_box)
-                    .map_err(|_| PlantSwayError::Leaf {
-                        leaf: i,
-                        field: plant.leaf_sites[i].field.clone(),
-                    })
+                    .flutter(plate, at, (rest, unit_box), |_, _| Vec::new(), None)
+                    .map_err(|_| leaf_error(plant, i))
             })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Sway {
@@ -587,8 +583,136 @@ impl Sway {
             anchors,
             leaves,
             sides,
+            steps,
             poses: PoseCache::default(),
         })
+    }
+
+    /// Simulates again, against the flowers' petals and organs still on them
+    /// ([`flutter_contact`]), the flutter of every leaf that can reach one; `wind` is this
+    /// sway's ([`petal_wind`]), `petals` the fall's (their releases).
+    pub fn meet_flowers(
+        &mut self,
+        table: &SpeciesTable,
+        plant: &PlantGeometry,
+        wind: &Wind,
+        petals: &[PetalFall],
+    ) -> Result<(), PlantSwayError> {
+        let Some(blade) = plant.leaves.surfaces.get(1) else {
+            return Ok(());
+        };
+        // Thinned once per leaf size (a leaf's frame is at unit scale).
+        let mut blades: HashMap<u64, flutter_contact::Proxy> = HashMap::default();
+        let near: Vec<(DVec3, f64)> = self
+            .leaves
+            .iter()
+            .map(|l| (l.attach, l.plate.reach + flutter_contact::NEAR_SLACK_M))
+            .collect();
+        let parts = flutter_contact::flower_parts(table, plant, petals, &near);
+        if parts.is_empty() {
+            return Ok(());
+        }
+        let unit_box = leaf_unit_box(plant);
+        let dt = sway::SWAY_STEP_S;
+        let mut flowers: Vec<Option<Vec<Rigid>>> = vec![None; plant.flowers.len()];
+        for p in &parts {
+            if flowers[p.flower].is_none() {
+                let part = Part::Flower(p.flower);
+                flowers[p.flower] = Some(flutter_contact::drawn_every_step(
+                    self, part, self.steps, dt,
+                ));
+            }
+        }
+        let mut links: HashMap<usize, Vec<Rigid>> = HashMap::default();
+        let mut met = Vec::new();
+        for (i, leaf) in self.leaves.iter().enumerate() {
+            let (attach, reach) = (leaf.attach, near[i].1);
+            let rough = parts
+                .iter()
+                .any(|p| (p.proxy.centre - attach).length() < reach + p.proxy.radius);
+            if !rough {
+                continue;
+            }
+            let place = &plant.leaves.placements[i];
+            let local = blades
+                .entry(place.scale.to_bits())
+                .or_insert_with(|| leaf_blade_proxy(blade, place.scale));
+            let proxy = local.placed(|p| place.apply(p), place.scale);
+            let link = self.anchors.leaves[i];
+            if let Some(j) = link.filter(|j| !links.contains_key(j)) {
+                let drawn = flutter_contact::drawn_every_step(self, Part::Link(j), self.steps, dt);
+                links.insert(j, drawn);
+            }
+            let link_steps = link.map(|j| &links[&j][..]);
+            // How far each flower moves relative to the leaf's link over the clip, at most.
+            let drift: Vec<f64> = flowers
+                .iter()
+                .map(|f| {
+                    f.as_ref().map_or(0.0, |f| {
+                        flutter_contact::drift(link_steps, f, attach, leaf.plate.reach)
+                    })
+                })
+                .collect();
+            let close: Vec<&flutter_contact::FlowerPart> = parts
+                .iter()
+                .filter(|p| {
+                    let apart = (p.proxy.centre - attach).length();
+                    let within = leaf.plate.reach + p.proxy.radius + proxy.coverage;
+                    apart < within + p.proxy.coverage + drift[p.flower]
+                })
+                .collect();
+            if close.is_empty() {
+                continue;
+            }
+            let points: Vec<DVec3> = proxy.points.iter().map(|p| *p - attach).collect();
+            let excluded =
+                flutter_contact::excluded_at_rest(attach, &points, proxy.coverage, &close);
+            let obstacles = flutter_contact::LeafObstacles {
+                link: link_steps,
+                flowers: &flowers,
+                attach,
+                coverage: proxy.coverage,
+                centre: proxy.centre - attach,
+                radius: proxy.radius,
+                clusters: flutter_contact::clusters(&points),
+                points,
+                parts: close,
+                excluded,
+                dt,
+            };
+            let context = LeafContext {
+                chain: &self.chain,
+                record: self.record.as_ref(),
+                wind,
+                steps: self.steps,
+                anchors: &self.anchors,
+                sides: &self.sides,
+            };
+            let rest = &plant.leaves.placements[i];
+            let at = (attach, link);
+            // Where its free flutter first meets something; from there it is simulated again.
+            let earlier = &leaf.record;
+            let found = (0..earlier.turn.len())
+                .find(|&n| !obstacles.touches(n, earlier.turn[n]).is_empty());
+            let Some(first) = found else {
+                continue;
+            };
+            let resume = (first > 0).then_some((earlier, first - 1));
+            let touched = context
+                .flutter(
+                    leaf.plate.clone(),
+                    at,
+                    (rest, unit_box),
+                    |n, turn| obstacles.touches(n, turn),
+                    resume,
+                )
+                .map_err(|_| leaf_error(plant, i))?;
+            met.push((i, touched));
+        }
+        for (i, leaf) in met {
+            self.leaves[i] = leaf;
+        }
+        Ok(())
     }
 
     /// Where the points of part `part` are drawn at clip time t, as a client draws them from
@@ -977,14 +1101,15 @@ impl LeafContext<'_> {
         }
     }
 
-    /// A leaf's flutter, its rest rotation `rest`: simulated, sampled and reduced.
+    /// A leaf's flutter, attached at `attach` on `link`, its rest rotation `rest`, against
+    /// `touches` ([`LeafPlate::simulate_touching`]): simulated, sampled and reduced.
     fn flutter(
         &self,
         plate: LeafPlate,
-        attach: DVec3,
-        link: Option<usize>,
-        rest: &Placement,
-        unit_box: (DVec3, DVec3),
+        (attach, link): (DVec3, Option<usize>),
+        (rest, unit_box): (&Placement, (DVec3, DVec3)),
+        touches: impl FnMut(usize, DVec3) -> Vec<flutter::Touch>,
+        resume: Option<(&FlutterRecord, usize)>,
     ) -> Result<LeafSway, SwayError> {
         let dt = sway::SWAY_STEP_S;
         let span = sway::WIND_SPAN_STEPS;
@@ -1013,7 +1138,9 @@ impl LeafContext<'_> {
             spans[s].lerp(spans[s + 1], (n - s * span) as f64 / span as f64)
         };
         let mean = self.wind.direction * self.wind.mean_speed(point.y);
-        let record = plate.simulate(dt, self.steps, self.base(link, attach), wind, mean)?;
+        let base = self.base(link, attach);
+        let motion = (base, wind);
+        let record = plate.simulate_touching(dt, self.steps, motion, mean, touches, resume)?;
         let vertex_box = (unit_box.0 * rest.scale, unit_box.1 * rest.scale);
         Ok(leaf_keys(
             plate,
@@ -1041,6 +1168,7 @@ fn leaf_keys(
             keys: (Vec::new(), Vec::new()),
             written: Vec::new(),
             peak_turn_rad,
+            record: record.clone(),
         };
     }
     let samples: Vec<usize> = (0..record.turn.len()).step_by(LEAF_SAMPLE_STEPS).collect();
@@ -1058,7 +1186,35 @@ fn leaf_keys(
         keys,
         written,
         peak_turn_rad,
+        record: record.clone(),
     }
+}
+
+/// Every stage's vertices, in a leaf's frame at unit scale: a box (least, greatest corner).
+fn leaf_unit_box(plant: &PlantGeometry) -> (DVec3, DVec3) {
+    plant
+        .leaves
+        .surfaces
+        .iter()
+        .flat_map(|s| &s.positions)
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v.as_dvec3()), hi.max(v.as_dvec3()))
+        })
+}
+
+fn leaf_error(plant: &PlantGeometry, i: usize) -> PlantSwayError {
+    PlantSwayError::Leaf {
+        leaf: i,
+        field: plant.leaf_sites[i].field.clone(),
+    }
+}
+
+/// The leaves' mature blade `shape` (what the fall clips draw) as a proxy in a leaf's own
+/// frame, thinned for a leaf drawn at `scale`.
+fn leaf_blade_proxy(shape: &Surface, scale: f64) -> flutter_contact::Proxy {
+    let triangles: Vec<[DVec3; 3]> = shape.triangles().map(|t| t.map(|v| v.as_dvec3())).collect();
+    let spacing = flutter_contact::PROXY_SPACING_M / scale.max(1e-9);
+    flutter_contact::Proxy::of(&triangles, spacing)
 }
 
 /// Every leaf's plate (its mature shape, as the stem's loads take it) and attachment point

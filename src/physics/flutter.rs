@@ -86,6 +86,8 @@ pub struct LeafPlate {
     pub damping_ratio: f64,
     /// Gravity, m/s² (0 to compare with the spring alone).
     pub gravity: f64,
+    /// Restitution of its contacts ([`LEAF_CONTACT_RESTITUTION`]).
+    pub restitution: f64,
 }
 
 /// The leaf's base motion at one step: what the link it rides on does there.
@@ -215,6 +217,7 @@ impl LeafPlate {
             spring,
             damping_ratio: LEAF_DAMPING_RATIO,
             gravity: GRAVITY,
+            restitution: LEAF_CONTACT_RESTITUTION,
         }
     }
 
@@ -294,6 +297,25 @@ impl LeafPlate {
         wind: impl Fn(usize) -> DVec3,
         mean_wind: DVec3,
     ) -> Result<FlutterRecord, SwayError> {
+        self.simulate_touching(dt, steps, (base, wind), mean_wind, |_, _| Vec::new(), None)
+    }
+
+    /// [`LeafPlate::simulate`] against obstacles: after every step (and at the start)
+    /// `touches(k, turn)` says where the leaf turned by `turn` meets something at step k, and
+    /// each contact is resolved as a one-sided constraint ([`resolve_touches`]). With
+    /// `resume` = (an earlier record of the same leaf, base and wind, step m ≥ 1), its steps up
+    /// to m are kept and the integration goes on from there (its acceleration at m the
+    /// equation of motion's under the load step m had): the same motion where nothing was met
+    /// before m, for the cost of the steps after it.
+    pub fn simulate_touching(
+        &self,
+        dt: f64,
+        steps: usize,
+        (base, wind): (impl Fn(usize) -> Base, impl Fn(usize) -> DVec3),
+        mean_wind: DVec3,
+        mut touches: impl FnMut(usize, DVec3) -> Vec<Touch>,
+        resume: Option<(&FlutterRecord, usize)>,
+    ) -> Result<FlutterRecord, SwayError> {
         let k = self.stiffness();
         let c = self.damping(&k)?;
         let j = self.inertia;
@@ -303,13 +325,15 @@ impl LeafPlate {
             spin: DVec3::ZERO,
             ..base(0)
         };
+        let j_inv = j.inverse();
         let mut turn = self.static_turn(&start, mean_wind);
         let mut rate = DVec3::ZERO;
+        let e = self.restitution;
+        resolve_touches(&j_inv, &touches(0, turn), (&mut turn, &mut rate), e);
         let load = |turn: DVec3, rate: DVec3, n: usize| {
             let b = base(n);
             self.air_moment(turn, rate, &b, wind(n)) + self.base_moment(&b)
         };
-        let j_inv = j.inverse();
         let mut acc = j_inv * (load(turn, rate, 0) - k * turn - c * rate);
         let mut record = FlutterRecord {
             dt,
@@ -318,7 +342,16 @@ impl LeafPlate {
         };
         record.turn.push(turn);
         record.rate.push(rate);
-        for n in 1..=steps {
+        let mut first = 1;
+        if let Some((earlier, m)) = resume.filter(|(r, m)| *m >= 1 && *m < r.turn.len()) {
+            record.turn.clone_from(&earlier.turn[..=m].to_vec());
+            record.rate.clone_from(&earlier.rate[..=m].to_vec());
+            let f = load(earlier.turn[m - 1], earlier.rate[m - 1], m);
+            (turn, rate) = (earlier.turn[m], earlier.rate[m]);
+            acc = j_inv * (f - k * turn - c * rate);
+            first = m + 1;
+        }
+        for n in first..=steps {
             let f = load(turn, rate, n);
             let rhs = f
                 + j * (turn * (4.0 / (dt * dt)) + rate * (4.0 / dt) + acc)
@@ -328,10 +361,75 @@ impl LeafPlate {
             acc = (next - turn) * (4.0 / (dt * dt)) - rate * (4.0 / dt) - acc;
             turn = next;
             rate = next_rate;
+            let found = touches(n, turn);
+            if !found.is_empty() {
+                resolve_touches(&j_inv, &found, (&mut turn, &mut rate), e);
+                // The state moved: its acceleration is the equation of motion's there.
+                acc = j_inv * (f - k * turn - c * rate);
+            }
             record.turn.push(turn);
             record.rate.push(rate);
         }
         Ok(record)
+    }
+}
+
+/// Restitution of a leaf striking a petal, an organ or another part of the plant: 0, a
+/// perfectly inelastic contact (the leaf keeps only its motion along the obstacle).
+/// UNCONFIRMED: no measured restitution of a leaf on a petal found; both are soft, turgid,
+/// water-filled tissues whose impacts are dissipated in the tissue and the thin air film
+/// between them, and the petals' own contacts with the plant are inelastic too
+/// (`physics::contact`). Any value in 0..=1 keeps the contact from adding energy.
+pub const LEAF_CONTACT_RESTITUTION: f64 = 0.0;
+/// Gauss–Seidel passes over a step's contacts (each corrects the gaps the earlier ones left;
+/// a leaf meets a petal at a few neighbouring points, which two passes settle).
+pub const CONTACT_PASSES: usize = 2;
+
+/// One point of the leaf inside an obstacle's proxy at one step, in the leaf's link frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Touch {
+    /// The leaf point's offset from the attachment, as turned, m.
+    pub offset: DVec3,
+    /// Unit normal pushing the leaf point out of the obstacle.
+    pub normal: DVec3,
+    /// Distance the point lies outside the proxy, m (negative: inside).
+    pub gap: f64,
+    /// The obstacle's own velocity along `normal` there, m/s.
+    pub obstacle_speed: f64,
+}
+
+/// Resolves contacts as one-sided constraints gap ≥ 0 on the leaf's turn θ, whose gap changes
+/// by G·δθ with G = r × n (r the point's offset, n the normal: a small turn δθ moves the point
+/// by δθ × r): each inside point is moved out along J⁻¹G, the least-inertia way, and, if it
+/// approaches the obstacle faster than the obstacle recedes, given the impulse along J⁻¹G that
+/// leaves it separating at [`LEAF_CONTACT_RESTITUTION`] times its approach speed. Relative to
+/// the obstacle the kinetic energy ½ θ̇ᵀJθ̇ then falls by (1 − e²)·½ v²/(GᵀJ⁻¹G) for a
+/// restitution e in 0 ..= 1: never a gain.
+pub fn resolve_touches(
+    j_inv: &DMat3,
+    touches: &[Touch],
+    (turn, rate): (&mut DVec3, &mut DVec3),
+    restitution: f64,
+) {
+    let start = *turn;
+    for _ in 0..CONTACT_PASSES {
+        for t in touches {
+            let g = t.offset.cross(t.normal);
+            let dir = *j_inv * g;
+            let w = g.dot(dir);
+            if w <= 1e-300 {
+                continue;
+            }
+            // The gap the earlier corrections of this step left (linearised).
+            let gap = t.gap + g.dot(*turn - start);
+            if gap < 0.0 {
+                *turn += dir * (-gap / w);
+            }
+            let approach = g.dot(*rate) - t.obstacle_speed;
+            if approach < 0.0 {
+                *rate += dir * (-(1.0 + restitution) * approach / w);
+            }
+        }
     }
 }
 
@@ -454,6 +552,193 @@ mod tests {
         let sag = leaf.spring.inverse() * leaf.centroid.cross(weight);
         eprintln!("sag {:.4} rad", sag.length());
         assert!((sag.length() / SESSILE_SAG_RAD - 1.0).abs() < 1e-9, "{sag}");
+    }
+
+    /// A weightless, airless, undamped 10 × 4 cm blade hinged at its base (a linear
+    /// oscillator in pitch, about Z) whose only contact point is its tip, and a wall: the
+    /// half-space below the plane through the hinge pitched down by `wall` rad.
+    fn blade_over_a_wall(wall: f64) -> (LeafPlate, impl Fn(usize, DVec3) -> Vec<Touch>) {
+        let length = 0.1;
+        let mut leaf = weightless_hinged_plate(length, 0.04, (20, 4), 2e-3);
+        leaf.pieces.clear();
+        leaf.damping_ratio = 0.0;
+        // The plane's normal, up out of the wall.
+        let normal = DVec3::new(wall.sin(), wall.cos(), 0.0);
+        let touches = move |_: usize, turn: DVec3| {
+            let tip = DQuat::from_scaled_axis(turn) * (DVec3::X * length);
+            let gap = tip.dot(normal);
+            match gap < 0.0 {
+                true => vec![Touch {
+                    offset: tip,
+                    normal,
+                    gap,
+                    obstacle_speed: 0.0,
+                }],
+                false => Vec::new(),
+            }
+        };
+        (leaf, touches)
+    }
+
+    #[test]
+    fn a_pendulum_stopped_by_a_wall_rebounds_to_the_analytic_angle() {
+        // An undamped oscillator of amplitude A meets the wall at −w with speed ω√(A² − w²)
+        // and leaves it at e times that: it swings back out to √(w² + e²(A² − w²)) on the far
+        // side and never again below −w; without the wall it swings to −A.
+        for restitution in [0.0, 0.5, 1.0] {
+            let (mut leaf, touches) = blade_over_a_wall(0.1);
+            leaf.restitution = restitution;
+            let a = 0.2;
+            let record = swing_from(&leaf, a, touches);
+            let wall = 0.1;
+            let low = record.iter().copied().fold(f64::INFINITY, f64::min);
+            // The first swing back up after the impact: the highest pitch after the lowest.
+            // The first impact (the projection leaves the leaf within 1e-6 rad of the wall).
+            let hit = record
+                .iter()
+                .position(|&p| p <= -wall + 1e-4)
+                .expect("meets the wall");
+            let back = record[hit..]
+                .iter()
+                .position(|&p| p > 0.0)
+                .map(|k| k + hit)
+                .expect("swings back");
+            let peak = record[back..]
+                .iter()
+                .take_while(|&&p| p > 0.0)
+                .copied()
+                .fold(0.0, f64::max);
+            let analytic = (wall * wall + restitution.powi(2) * (a * a - wall * wall)).sqrt();
+            eprintln!("e = {restitution}: lowest {low:.5}, rebound {peak:.5} vs {analytic:.5}");
+            // The impact is found at the end of the step it happens in, the leaf up to one
+            // step into the wall and slowed there by the spring by up to ω²·w·dt: the rebound
+            // is low by up to e·ω·w·dt (0.0049 rad at e = 0.5), and the linearised gap leaves
+            // the leaf within (ω A dt)² of the wall; the highest sample misses the swing's peak
+            // by up to w (ω dt)²/8.
+            let w = leaf.natural_frequencies_hz().unwrap()[1] * std::f64::consts::TAU;
+            let dt = sway::SWAY_STEP_S;
+            assert!(low >= -wall - (w * a * dt).powi(2), "{low}");
+            assert!(
+                (peak - analytic).abs() <= restitution * w * wall * dt + wall * (w * dt).powi(2),
+                "{peak} vs {analytic}"
+            );
+        }
+        let (leaf, _) = blade_over_a_wall(0.1);
+        let free = swing_from(&leaf, 0.2, |_, _| Vec::new());
+        let low = free.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((low + 0.2).abs() < 1e-3, "{low}");
+    }
+
+    /// The pitch of `leaf` released at rest from a pitch up of `a` rad, against `touches`.
+    fn swing_from(
+        leaf: &LeafPlate,
+        a: f64,
+        touches: impl FnMut(usize, DVec3) -> Vec<Touch>,
+    ) -> Vec<f64> {
+        record_from(leaf, a, touches)
+            .turn
+            .iter()
+            .map(|t| t.z)
+            .collect()
+    }
+
+    /// The record of `leaf` released at rest from a pitch up of `a` rad (turns shifted by
+    /// it): an airless leaf starts straight, so a steady moment −K·a (the base's angular
+    /// acceleration J⁻¹K·a) holds it about −a, and θ + a is the motion released from a.
+    fn record_from(
+        leaf: &LeafPlate,
+        a: f64,
+        mut touches: impl FnMut(usize, DVec3) -> Vec<Touch>,
+    ) -> FlutterRecord {
+        let shift = DVec3::Z * a;
+        let held = Base {
+            angular_acceleration: leaf.inertia.inverse() * (leaf.stiffness() * shift),
+            ..Base::STILL
+        };
+        let mut record = leaf
+            .simulate_touching(
+                sway::SWAY_STEP_S,
+                1000,
+                (|_| held, |_| DVec3::ZERO),
+                DVec3::ZERO,
+                |n, turn| touches(n, turn + shift),
+                None,
+            )
+            .unwrap();
+        for t in record.turn.iter_mut() {
+            *t += shift;
+        }
+        record
+    }
+
+    /// Kinetic and elastic energy of the leaf at step k of a record (turn about the origin).
+    fn energy(leaf: &LeafPlate, record: &FlutterRecord, k: usize) -> f64 {
+        let (t, r) = (record.turn[k], record.rate[k]);
+        0.5 * r.dot(leaf.inertia * r) + 0.5 * t.dot(leaf.stiffness() * t)
+    }
+
+    #[test]
+    fn the_wall_never_adds_energy() {
+        // Undamped and airless, the leaf's energy holds (Newmark's average acceleration rule
+        // conserves it); every impact can only take some away, all of it along the wall's
+        // normal for e = 0.
+        for restitution in [0.0, 0.5, 1.0] {
+            let (mut leaf, touches) = blade_over_a_wall(0.1);
+            leaf.restitution = restitution;
+            let record = record_from(&leaf, 0.2, touches);
+            let e0 = energy(&leaf, &record, 0);
+            let most = (0..record.turn.len())
+                .map(|k| energy(&leaf, &record, k))
+                .fold(0.0, f64::max);
+            let last = energy(&leaf, &record, record.turn.len() - 1);
+            eprintln!("e = {restitution}: energy {e0:.3e} J at the start, at most {most:.3e}, last {last:.3e}");
+            assert!(most <= e0 * (1.0 + 1e-9), "{most} > {e0}");
+            if restitution < 1.0 {
+                assert!(last < e0 * 0.9, "{last} vs {e0}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_leaf_blown_onto_a_wall_rests_on_it() {
+        // A steady 3 m/s downward wind bends the blade down to its static pitch; a wall above
+        // that pitch stops it, and with the air's damping it comes to rest against the wall.
+        let length = 0.1;
+        let leaf = weightless_hinged_plate(length, 0.04, (20, 4), 2e-3);
+        let down = DVec3::NEG_Y * 3.0;
+        let free = leaf.static_turn(&Base::STILL, down).z;
+        let wall = 0.5 * free.abs();
+        let (_, touches) = blade_over_a_wall(wall);
+        let record = leaf
+            .simulate_touching(
+                sway::SWAY_STEP_S,
+                1500,
+                (|_| Base::STILL, |_| down),
+                DVec3::ZERO,
+                touches,
+                None,
+            )
+            .unwrap();
+        let pitch: Vec<f64> = record.turn.iter().map(|t| t.z).collect();
+        let last = pitch[pitch.len() - 1];
+        let low = pitch.iter().copied().fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "static pitch {free:.4}, wall {:.4}, rests at {last:.4}, lowest {low:.4}",
+            -wall
+        );
+        assert!(free < -0.1, "bent down by the wind: {free}");
+        assert!(
+            (last + wall).abs() < 1e-3 * wall.max(1.0),
+            "{last} vs {}",
+            -wall
+        );
+        assert!(low >= -wall - 1e-6, "{low}");
+        // Against the wall in pitch (the wall leaves it free to turn along it).
+        let late = record.rate[1200..]
+            .iter()
+            .map(|r| r.z.abs())
+            .fold(0.0, f64::max);
+        assert!(late < 1e-3, "at rest: {late} rad/s");
     }
 
     #[test]

@@ -1,0 +1,443 @@
+//! What a fluttering leaf can strike (issue 12's defect, issue 11 item 3): the petals and organs
+//! still on a flower, as point proxies riding on the flower as the file draws it
+//! ([`Sway::transform`]), each part an obstacle until it leaves the flower. The leaf's flutter
+//! (`physics::flutter`) keeps its own proxy points out of them.
+//!
+//! Why points: a leaf and a petal are thin sheets whose drawn triangles cross only where a point
+//! of one lies within the other's; both are thinned to points [`PROXY_SPACING_M`] apart, and
+//! each set's coverage c (the farthest any point of its drawn triangles lies from its nearest
+//! proxy point, measured on the mesh) bounds the rest: two drawn triangles that cross share a
+//! point within c_leaf of a leaf point and within c_part of a part point, so keeping every pair
+//! of proxy points c_leaf + c_part apart keeps the meshes apart.
+//!
+//! Which parts: every petal and organ of every flower, the receptacle with them, in the
+//! fall clips' shape (full bloom; an unopened bud's shape for a bud), each an obstacle until
+//! its release (a part the fall does not shed, forever). A wilting petal stops being one when it
+//! starts to droop (its droop is not followed). Pairs already within their distance in the
+//! drawn rest pose (none in the bundled plants) are left out: the drawing put them there.
+
+use super::fall::PetalFall;
+use super::sway::{Part, Rigid, Sway};
+use crate::geometry::plant::PlantGeometry;
+use crate::physics::flutter::Touch;
+use crate::species::{Shedding, SpeciesTable};
+use glam::{DQuat, DVec3};
+
+/// Spacing of the proxy points a leaf and a flower part are thinned to, m: fine enough that a
+/// leaf stops within about twice this of a petal (c_leaf + c_part), coarse enough that a leaf
+/// pressed on a flower costs little per step (a few hundred point pairs).
+pub const PROXY_SPACING_M: f64 = 0.004;
+/// How much farther than its reach a leaf's flower parts are looked for at rest, m: a
+/// prefilter only (the step-by-step test of [`LeafObstacles::touches`] is exact), more than a
+/// flower and a leaf of one bundled plant move apart or together in the strong breeze (the
+/// tops of the bundled stems sway by at most a few centimetres, README "Stem sway").
+/// UNCONFIRMED as a bound for any table: a taller, softer plant may need more.
+pub const NEAR_SLACK_M: f64 = 0.1;
+/// Points of a leaf's proxy per broad-phase sphere.
+pub const CLUSTER_POINTS: usize = 12;
+
+/// Spheres about runs of [`CLUSTER_POINTS`] of `points`, in order.
+pub fn clusters(points: &[DVec3]) -> Vec<(DVec3, f64)> {
+    points
+        .chunks(CLUSTER_POINTS)
+        .map(|run| {
+            let centre = run.iter().sum::<DVec3>() / run.len() as f64;
+            let radius = run
+                .iter()
+                .map(|p| (*p - centre).length())
+                .fold(0.0, f64::max);
+            (centre, radius)
+        })
+        .collect()
+}
+
+/// Barycentric divisions of each triangle edge at which a proxy's coverage is measured (the
+/// farthest of those sample points from their nearest proxy point).
+const COVERAGE_DIVISIONS: usize = 4;
+
+/// Points thinned from a mesh and how far its drawn triangles lie from them at most.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Proxy {
+    pub points: Vec<DVec3>,
+    /// The farthest a sampled point of any triangle lies from its nearest proxy point, m.
+    pub coverage: f64,
+    /// A sphere holding every point (centre, radius), m.
+    pub centre: DVec3,
+    pub radius: f64,
+}
+
+impl Proxy {
+    /// Thins the vertices of `triangles` to points at least `spacing` apart (greedy, in the
+    /// triangles' order: the same points every run) and measures the coverage.
+    pub fn of(triangles: &[[DVec3; 3]], spacing: f64) -> Proxy {
+        let mut points: Vec<DVec3> = Vec::new();
+        for v in triangles.iter().flatten() {
+            if points.iter().all(|p| (*p - *v).length() >= spacing) {
+                points.push(*v);
+            }
+        }
+        let nearest = |x: DVec3| {
+            points
+                .iter()
+                .map(|p| (*p - x).length_squared())
+                .fold(f64::INFINITY, f64::min)
+                .sqrt()
+        };
+        let d = COVERAGE_DIVISIONS;
+        let mut coverage: f64 = 0.0;
+        for [a, b, c] in triangles {
+            for i in 0..=d {
+                for j in 0..=d - i {
+                    let (u, v) = (i as f64 / d as f64, j as f64 / d as f64);
+                    coverage = coverage.max(nearest(*a + (*b - *a) * u + (*c - *a) * v));
+                }
+            }
+        }
+        let n = points.len().max(1) as f64;
+        let centre = points.iter().sum::<DVec3>() / n;
+        let radius = points
+            .iter()
+            .map(|p| (*p - centre).length())
+            .fold(0.0, f64::max);
+        Proxy {
+            points,
+            coverage,
+            centre,
+            radius,
+        }
+    }
+}
+
+impl Proxy {
+    /// The proxy of the mesh placed by `place` (a rigid map scaled by `scale`).
+    pub fn placed(&self, place: impl Fn(DVec3) -> DVec3, scale: f64) -> Proxy {
+        Proxy {
+            points: self.points.iter().map(|p| place(*p)).collect(),
+            coverage: self.coverage * scale,
+            centre: place(self.centre),
+            radius: self.radius * scale,
+        }
+    }
+}
+
+/// One part of a flower as an obstacle: its proxy (plant frame, at rest) and until when.
+#[derive(Clone, Debug)]
+pub struct FlowerPart {
+    pub flower: usize,
+    pub proxy: Proxy,
+    /// When it stops being an obstacle, s from the clip's start (infinite: never).
+    pub until_s: f64,
+}
+
+/// Two-phase morph blend of key surfaces at `weights` (as the bloom clip draws them).
+fn blend(keys: &[crate::geometry::Surface], weights: [f64; 2]) -> Vec<DVec3> {
+    let base = &keys[0];
+    (0..base.positions.len())
+        .map(|k| {
+            let b = base.positions[k].as_dvec3();
+            if keys.len() < 3 {
+                return b;
+            }
+            b + weights[0] * (keys[1].positions[k].as_dvec3() - b)
+                + weights[1] * (keys[2].positions[k].as_dvec3() - b)
+        })
+        .collect()
+}
+
+fn local(indices: &[u32], positions: &[DVec3]) -> Vec<[DVec3; 3]> {
+    indices
+        .chunks_exact(3)
+        .map(|t| [0, 1, 2].map(|k| positions[t[k] as usize]))
+        .collect()
+}
+
+/// Every flower's parts in the fall clips' shape, by node name: the receptacle, each petal,
+/// each organ part, as proxies (plant frame, at rest). Each shape is thinned once in its own
+/// frame and placed (the petals of a whorl, the organs of every flower share theirs).
+fn flower_proxies(plant: &PlantGeometry) -> Vec<(usize, String, Proxy)> {
+    // Thinned in their own frames at the spacing they are drawn at (one scale per kind).
+    let scale = |set: Option<&crate::geometry::plant::Placement>| {
+        set.map_or(1.0, |p| p.scale) * plant.flowers.first().map_or(1.0, |f| f.frame.scale)
+    };
+    let spacing = |s: f64| PROXY_SPACING_M / s.max(1e-9);
+    // The fall clips hold an open flower in full bloom, a bud in its bud shape.
+    let shapes = |weights: [f64; 2]| {
+        let whorls: Vec<Proxy> = plant
+            .whorls
+            .iter()
+            .map(|w| {
+                let keys = &w.set.surfaces;
+                let at = spacing(scale(w.set.placements.first()));
+                Proxy::of(&local(&keys[0].indices, &blend(keys, weights)), at)
+            })
+            .collect();
+        let placed = plant.organs.flattened();
+        let organs: Vec<Proxy> = (0..plant.organs.meshes.len())
+            .map(|k| {
+                let m = &plant.organs.meshes[k];
+                let first = placed.iter().find(|(n, _)| n.mesh == k).map(|(_, p)| p);
+                let at = spacing(scale(first));
+                Proxy::of(&local(&m.keys[0].indices, &blend(&m.keys, weights)), at)
+            })
+            .collect();
+        (whorls, organs)
+    };
+    let open = shapes([0.0, 1.0]);
+    let bud = plant
+        .flowers
+        .iter()
+        .any(|f| !f.plan.opens)
+        .then(|| shapes([0.0; 2]));
+    let receptacle: Vec<[DVec3; 3]> = plant
+        .receptacle
+        .triangles()
+        .map(|t| t.map(|p| p.as_dvec3()))
+        .collect();
+    let receptacle = Proxy::of(&receptacle, spacing(scale(None)));
+    let mut out = Vec::new();
+    for (k, flower) in plant.flowers.iter().enumerate() {
+        let (whorls, organs) = match (&bud, flower.plan.opens) {
+            (Some(bud), false) => bud,
+            _ => &open,
+        };
+        let frame = &flower.frame;
+        let name = |part: &str| flower.part_name(part);
+        out.push((
+            k,
+            name("receptacle"),
+            receptacle.placed(|p| frame.apply(p), frame.scale),
+        ));
+        for (whorl, proxy) in plant.whorls.iter().zip(whorls) {
+            for place in &whorl.set.placements {
+                let placed =
+                    proxy.placed(|p| frame.apply(place.apply(p)), frame.scale * place.scale);
+                out.push((k, name(&place.name), placed));
+            }
+        }
+        for (node, place) in plant.organs.flattened() {
+            let placed = organs[node.mesh]
+                .placed(|p| frame.apply(place.apply(p)), frame.scale * place.scale);
+            out.push((k, name(&node.name), placed));
+        }
+    }
+    out
+}
+
+/// Every flower part near enough to some leaf to be met (its proxy sphere within `reach` of
+/// one of `near`, spheres (centre, radius) of where the leaves can go), as an obstacle until
+/// its release among `petals` (a wilting petal until its droop begins; the whole flower's
+/// parts with its first shed member where the whole flower falls).
+pub fn flower_parts(
+    table: &SpeciesTable,
+    plant: &PlantGeometry,
+    petals: &[PetalFall],
+    near: &[(DVec3, f64)],
+) -> Vec<FlowerPart> {
+    let wilt = match table.fall.shedding {
+        Shedding::WiltThenDrop => table.fall.wilt_s,
+        _ => 0.0,
+    };
+    let release = |name: &str| {
+        petals
+            .iter()
+            .find(|p| p.node == name)
+            .map(|p| (p.release_s - wilt).max(0.0))
+    };
+    let whole = table.fall.shedding == Shedding::WholeFlower;
+    flower_proxies(plant)
+        .into_iter()
+        .filter_map(|(k, name, proxy)| {
+            let reached = near
+                .iter()
+                .any(|(c, r)| (*c - proxy.centre).length() < r + proxy.radius + proxy.coverage);
+            if !reached || proxy.points.is_empty() {
+                return None;
+            }
+            let flower_gone = if whole {
+                petals
+                    .iter()
+                    .filter(|p| in_flower(plant, k, &p.node))
+                    .map(|p| p.release_s)
+                    .fold(f64::INFINITY, f64::min)
+            } else {
+                f64::INFINITY
+            };
+            let until_s = release(&name).unwrap_or(flower_gone).min(flower_gone);
+            Some(FlowerPart {
+                flower: k,
+                proxy,
+                until_s,
+            })
+        })
+        .collect()
+}
+
+/// Whether a node belongs to flower k.
+fn in_flower(plant: &PlantGeometry, k: usize, node: &str) -> bool {
+    match plant.flowers[k].prefix {
+        None => true,
+        Some(_) => crate::names::flower_part(node).0 == Some(k),
+    }
+}
+
+/// Where a flower or link is drawn at every step of a sway: the rigid maps of its rest
+/// points, worked out once for all the leaves that meet it.
+pub fn drawn_every_step(sway: &Sway, part: Part, steps: usize, dt: f64) -> Vec<Rigid> {
+    (0..=steps)
+        .map(|n| sway.transform(part, n as f64 * dt))
+        .collect()
+}
+
+/// The most a point within `reach` of `attach` riding on the link drawn at `link` moves, over
+/// the steps, relative to the flower drawn at `flower`: the attachment's own displacement in
+/// the flower's rest frame plus the turn of the link relative to the flower times the reach
+/// (|R − I| ≤ the angle of R).
+pub fn drift(link: Option<&[Rigid]>, flower: &[Rigid], attach: DVec3, reach: f64) -> f64 {
+    flower
+        .iter()
+        .enumerate()
+        .map(|(n, f)| {
+            let l = link.map_or(Rigid::IDENTITY, |l| l[n.min(l.len() - 1)]);
+            let map = relative(f, &l);
+            (map.apply(attach) - attach).length()
+                + map.rotation.angle_between(DQuat::IDENTITY) * reach
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The map of points drawn by `link` back into the rest frame of what `flower` draws.
+fn relative(flower: &Rigid, link: &Rigid) -> Rigid {
+    let back = flower.rotation.inverse();
+    Rigid {
+        rotation: (back * link.rotation).normalize(),
+        translation: back * (link.translation - flower.translation),
+    }
+}
+
+/// A leaf's obstacles in one sway: the parts it can meet and its own proxy.
+pub struct LeafObstacles<'a> {
+    /// Per step, where the leaf's link is drawn (None: it rides on nothing that moves).
+    pub link: Option<&'a [Rigid]>,
+    /// Per flower index, where it is drawn at every step (only those of `parts`).
+    pub flowers: &'a [Option<Vec<Rigid>>],
+    /// The leaf's attachment, plant frame at rest.
+    pub attach: DVec3,
+    /// The leaf's proxy points as offsets from its attachment (plant frame, at rest) and its
+    /// coverage.
+    pub points: Vec<DVec3>,
+    pub coverage: f64,
+    /// A sphere about the attachment's offset `centre` holding every proxy point.
+    pub centre: DVec3,
+    pub radius: f64,
+    /// The points in runs of [`CLUSTER_POINTS`] (their order), each in a sphere (centre as an
+    /// offset from the attachment, radius): the broad phase against a part.
+    pub clusters: Vec<(DVec3, f64)>,
+    pub parts: Vec<&'a FlowerPart>,
+    /// Per part, the leaf points already within its distance at rest (left out).
+    pub excluded: Vec<Vec<usize>>,
+    pub dt: f64,
+}
+
+impl LeafObstacles<'_> {
+    /// The map of the leaf's link frame (plant frame at rest) into flower k's rest frame at
+    /// step n.
+    fn to_flower(&self, k: usize, n: usize) -> Rigid {
+        let flowers = self.flowers[k].as_ref().expect("a met flower's steps");
+        let n = n.min(flowers.len() - 1);
+        let link = self.link.map_or(Rigid::IDENTITY, |l| l[n.min(l.len() - 1)]);
+        relative(&flowers[n], &link)
+    }
+
+    /// Where the leaf turned by `turn` at step n lies inside a part's proxy.
+    pub fn touches(&self, n: usize, turn: DVec3) -> Vec<Touch> {
+        let t = n as f64 * self.dt;
+        let mut out = Vec::new();
+        let turned = DQuat::from_scaled_axis(turn);
+        let centre = self.attach + turned * self.centre;
+        // Per flower met in turn (parts come flower by flower): its map, the leaf's centre,
+        // its clusters' centres and its points there (the last two once a part is near).
+        let mut flower: Option<(usize, Rigid, DVec3)> = None;
+        let (mut clusters, mut points): (Vec<DVec3>, Vec<DVec3>) = (Vec::new(), Vec::new());
+        for (p, part) in self.parts.iter().enumerate() {
+            if t > part.until_s {
+                continue;
+            }
+            let k = part.flower;
+            if flower.as_ref().is_none_or(|f| f.0 != k) {
+                let map = self.to_flower(k, n);
+                flower = Some((k, map, map.apply(centre)));
+                clusters.clear();
+                points.clear();
+            }
+            let (_, map, leaf_centre) = flower.as_ref().expect("set above");
+            let distance = self.coverage + part.proxy.coverage;
+            let reach = part.proxy.radius + distance;
+            if (*leaf_centre - part.proxy.centre).length() > self.radius + reach {
+                continue;
+            }
+            if clusters.is_empty() {
+                let at = |q: &DVec3| map.apply(self.attach + turned * *q);
+                clusters.extend(self.clusters.iter().map(|(c, _)| at(c)));
+                points.extend(self.points.iter().map(at));
+            }
+            let before = (n > 0).then(|| self.to_flower(k, n - 1));
+            let back = map.rotation.inverse();
+            for (m, (c, (_, r))) in clusters.iter().zip(&self.clusters).enumerate() {
+                if (*c - part.proxy.centre).length() > reach + r {
+                    continue;
+                }
+                let run = m * CLUSTER_POINTS..((m + 1) * CLUSTER_POINTS).min(points.len());
+                for i in run {
+                    let at = points[i];
+                    if (at - part.proxy.centre).length() > reach || self.excluded[p].contains(&i) {
+                        continue;
+                    }
+                    for c in &part.proxy.points {
+                        let d = at - *c;
+                        let gap = d.length() - distance;
+                        if gap >= 0.0 {
+                            continue;
+                        }
+                        let normal = back * d.normalize_or(DVec3::Y);
+                        // The obstacle point in the link frame now and a step before.
+                        let inverse = |m: &Rigid| m.rotation.inverse() * (*c - m.translation);
+                        let speed = before
+                            .map_or(0.0, |b| (inverse(map) - inverse(&b)).dot(normal) / self.dt);
+                        out.push(Touch {
+                            offset: turned * self.points[i],
+                            normal,
+                            gap,
+                            obstacle_speed: speed,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Per part, the leaf points (offsets from `attach`) within `distance`-plus-coverage of its
+/// proxy in the rest pose.
+pub fn excluded_at_rest(
+    attach: DVec3,
+    points: &[DVec3],
+    coverage: f64,
+    parts: &[&FlowerPart],
+) -> Vec<Vec<usize>> {
+    parts
+        .iter()
+        .map(|part| {
+            let distance = coverage + part.proxy.coverage;
+            (0..points.len())
+                .filter(|&i| {
+                    let at = attach + points[i];
+                    part.proxy
+                        .points
+                        .iter()
+                        .any(|c| (at - *c).length() < distance)
+                })
+                .collect()
+        })
+        .collect()
+}
