@@ -19,11 +19,6 @@ use std::collections::HashMap;
 
 /// Longest interval between two checked instants, s.
 const FRAME_S: f32 = 0.02;
-/// A part is on its flower until this long before its release, s: the file's key times are
-/// f32 (a few clip seconds round by up to 5e-7 s), so at an instant within that of the release
-/// the file may already draw the part falling (where it meets a leaf, the fall's collisions
-/// are to keep it out, not the leaf's flutter).
-const RELEASE_ROUNDING_S: f64 = 1e-6;
 
 /// A node's drawn triangles at a pose with their bounding box (a hidden season stage, scaled or
 /// morphed to nothing, has none).
@@ -74,13 +69,24 @@ fn drawn(asset: &Asset, pose: &Pose, world: &[glam::Mat4], node: usize) -> Optio
     })
 }
 
-/// Triangle pairs of `a` and `b` whose boxes overlap (tested exactly) and those that cross.
+/// How close two triangles' boxes come for the pair to be tested exactly, m: more than the
+/// boxes' overlap alone, so that parts kept a few millimetres apart are still counted as
+/// checked (the contact keeps them about 8 mm apart, README "Leaves flutter").
+const NEAR_M: f64 = 0.01;
+
+fn grown(b: &(DVec3, DVec3)) -> (DVec3, DVec3) {
+    (b.0 - DVec3::splat(NEAR_M), b.1 + DVec3::splat(NEAR_M))
+}
+
+/// Triangle pairs of `a` and `b` whose boxes come within [`NEAR_M`] (tested exactly) and those
+/// that cross.
 fn crossing(a: &Drawn, b: &Drawn) -> (usize, usize) {
     let (mut tested, mut crossed) = (0, 0);
-    if !overlap(&a.bounds, &b.bounds) {
+    if !overlap(&grown(&a.bounds), &b.bounds) {
         return (0, 0);
     }
     for (ta, ba) in a.triangles.iter().zip(&a.boxes) {
+        let ba = &grown(ba);
         if !overlap(ba, &b.bounds) {
             continue;
         }
@@ -136,6 +142,19 @@ fn releases(name: &str, wind: Beaufort, offset_s: f64) -> HashMap<String, f64> {
         .iter()
         .map(|p| (p.node.clone(), offset_s + p.release_s))
         .collect()
+}
+
+/// When node i leaves its flower: its own release, or that of the nearest node above it that is
+/// shed (a whole flower's organs go with the flower's node); None if nothing above it is shed.
+fn release_of(asset: &Asset, released: &HashMap<String, f64>, i: usize) -> Option<f64> {
+    let mut at = Some(i);
+    while let Some(k) = at {
+        if let Some(&r) = released.get(&asset.nodes[k].name) {
+            return Some(r);
+        }
+        at = (0..asset.nodes.len()).find(|&p| asset.nodes[p].children.contains(&k));
+    }
+    None
 }
 
 /// Where the fall starts in `lifecycle`: after the bloom (with its organs' tracks) and a pause.
@@ -258,11 +277,7 @@ fn check_clip(
         let world = pose.world(asset);
         let attached: Vec<Drawn> = parts
             .iter()
-            .filter(|&&i| {
-                released
-                    .get(&asset.nodes[i].name)
-                    .is_none_or(|&r| f64::from(t) < r - RELEASE_ROUNDING_S)
-            })
+            .filter(|&&i| release_of(asset, released, i).is_none_or(|r| f64::from(t) <= r))
             .filter_map(|&i| drawn(asset, &pose, &world, i))
             .collect();
         let posed_leaves: Vec<Drawn> = leaves
