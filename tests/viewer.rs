@@ -261,13 +261,14 @@ fn check_clips_and_playback(steps: &[Value], asset: &gltf_reader::Asset) {
 fn check_edit_error_and_mend(steps: &[Value], table: &Path) {
     let edit = step(steps, "edit");
     // The top segment grew by 0.1 m; the flower rises by 0.1·cos(the segment's tilt), and the
-    // tulip's stem leans less than 8° (cos 8° = 0.990).
+    // tulip's stem leans less than 8° (cos 8° = 0.990). The page measured it in `bloom`, where
+    // the stem stands at rest, so the upper bound is exact.
     let dy = f64_of(&edit["dy"]);
     assert!(
         (0.099..=0.1 + 1e-6).contains(&dy),
         "the flower rose {dy} m, expected 0.1 m"
     );
-    assert_eq!(edit["clip"], "fall_breeze", "the clip survives a reload");
+    assert_eq!(edit["clip"], "bloom", "the clip survives a reload");
     eprintln!(
         "viewer: save -> page shows the edit: {} ms",
         edit["latency_ms"]

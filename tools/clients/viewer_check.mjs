@@ -95,6 +95,11 @@ try {
   report('loop', { duration, from, ...looped });
 
   // Edit: the top stem segment grows by 10 cm; the flower rises with it once the page reloads.
+  // Measured at the start of `bloom`, where nothing sways, so the rise is the geometry's alone:
+  // a swaying clip draws the flower within its keys' tolerance (1 mm) of the simulated pose,
+  // and two stems of other lengths sway differently.
+  await page.selectOption('#clip', 'bloom');
+  await scrubTo(0);
   const flowerY = async () => (await viewer(() => window.viewer.positions('flower')))['flower'][1];
   const before = { version: await viewer(() => window.viewer.modelVersion), y: await flowerY() };
   const original = fs.readFileSync(table, 'utf8');
