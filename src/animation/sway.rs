@@ -602,8 +602,6 @@ impl Sway {
         let Some(blade) = plant.leaves.surfaces.get(1) else {
             return Ok(());
         };
-        // Thinned once per leaf size (a leaf's frame is at unit scale).
-        let mut blades: HashMap<u64, flutter_contact::Proxy> = HashMap::default();
         let near: Vec<(DVec3, f64)> = self
             .leaves
             .iter()
@@ -613,7 +611,6 @@ impl Sway {
         if parts.is_empty() {
             return Ok(());
         }
-        let unit_box = leaf_unit_box(plant);
         let dt = sway::SWAY_STEP_S;
         let mut flowers: Vec<Option<Vec<Rigid>>> = vec![None; plant.flowers.len()];
         for p in &parts {
@@ -624,96 +621,135 @@ impl Sway {
                 ));
             }
         }
+        // The leaves whose reach comes near a part at rest, and the links they ride on, drawn.
+        let candidates: Vec<usize> = (0..self.leaves.len())
+            .filter(|&i| {
+                let (attach, reach) = near[i];
+                parts
+                    .iter()
+                    .any(|p| (p.proxy.centre - attach).length() < reach + p.proxy.radius)
+            })
+            .collect();
         let mut links: HashMap<usize, Vec<Rigid>> = HashMap::default();
-        let mut met = Vec::new();
-        for (i, leaf) in self.leaves.iter().enumerate() {
-            let (attach, reach) = (leaf.attach, near[i].1);
-            let rough = parts
-                .iter()
-                .any(|p| (p.proxy.centre - attach).length() < reach + p.proxy.radius);
-            if !rough {
-                continue;
+        for &i in &candidates {
+            if let Some(j) = self.anchors.leaves[i].filter(|j| !links.contains_key(j)) {
+                let drawn = flutter_contact::drawn_every_step(self, Part::Link(j), self.steps, dt);
+                links.insert(j, drawn);
             }
+        }
+        // Thinned once per leaf size (a leaf's frame is at unit scale).
+        let mut blades: HashMap<u64, flutter_contact::Proxy> = HashMap::default();
+        let mut met = Vec::new();
+        for i in candidates {
             let place = &plant.leaves.placements[i];
             let local = blades
                 .entry(place.scale.to_bits())
                 .or_insert_with(|| leaf_blade_proxy(blade, place.scale));
             let proxy = local.placed(|p| place.apply(p), place.scale);
-            let link = self.anchors.leaves[i];
-            if let Some(j) = link.filter(|j| !links.contains_key(j)) {
-                let drawn = flutter_contact::drawn_every_step(self, Part::Link(j), self.steps, dt);
-                links.insert(j, drawn);
-            }
-            let link_steps = link.map(|j| &links[&j][..]);
-            // How far each flower moves relative to the leaf's link over the clip, at most.
-            let drift: Vec<f64> = flowers
-                .iter()
-                .map(|f| {
-                    f.as_ref().map_or(0.0, |f| {
-                        flutter_contact::drift(link_steps, f, attach, leaf.plate.reach)
-                    })
-                })
-                .collect();
-            let close: Vec<&flutter_contact::FlowerPart> = parts
-                .iter()
-                .filter(|p| {
-                    let apart = (p.proxy.centre - attach).length();
-                    let within = leaf.plate.reach + p.proxy.radius + proxy.coverage;
-                    apart < within + p.proxy.coverage + drift[p.flower]
-                })
-                .collect();
-            if close.is_empty() {
-                continue;
-            }
-            let points: Vec<DVec3> = proxy.points.iter().map(|p| *p - attach).collect();
-            let excluded =
-                flutter_contact::excluded_at_rest(attach, &points, proxy.coverage, &close);
-            let obstacles = flutter_contact::LeafObstacles {
-                link: link_steps,
+            let drawn = Drawn {
                 flowers: &flowers,
-                attach,
-                coverage: proxy.coverage,
-                centre: proxy.centre - attach,
-                radius: proxy.radius,
-                clusters: flutter_contact::clusters(&points),
-                points,
-                parts: close,
-                excluded,
-                dt,
+                links: &links,
             };
-            let context = LeafContext {
-                chain: &self.chain,
-                record: self.record.as_ref(),
-                wind,
-                steps: self.steps,
-                anchors: &self.anchors,
-                sides: &self.sides,
-            };
-            let rest = &plant.leaves.placements[i];
-            let at = (attach, link);
-            // Where its free flutter first meets something; from there it is simulated again.
-            let earlier = &leaf.record;
-            let found = (0..earlier.turn.len())
-                .find(|&n| !obstacles.touches(n, earlier.turn[n]).is_empty());
-            let Some(first) = found else {
+            let Some(obstacles) = self.leaf_obstacles(i, &proxy, &parts, drawn) else {
                 continue;
             };
-            let resume = (first > 0).then_some((earlier, first - 1));
-            let touched = context
-                .flutter(
-                    leaf.plate.clone(),
-                    at,
-                    (rest, unit_box),
-                    |n, turn| obstacles.touches(n, turn),
-                    resume,
-                )
-                .map_err(|_| leaf_error(plant, i))?;
-            met.push((i, touched));
+            if let Some(touched) = self.flutter_against(i, plant, wind, &obstacles)? {
+                met.push((i, touched));
+            }
         }
         for (i, leaf) in met {
             self.leaves[i] = leaf;
         }
         Ok(())
+    }
+
+    /// What leaf i (its blade's proxy `proxy`, placed) may strike: the parts close enough
+    /// that it can reach them as the flowers and its link are drawn (`drawn`: per flower and
+    /// per link, every step), or None if none is.
+    fn leaf_obstacles<'a>(
+        &self,
+        i: usize,
+        proxy: &flutter_contact::Proxy,
+        parts: &'a [flutter_contact::FlowerPart],
+        drawn: Drawn<'a>,
+    ) -> Option<flutter_contact::LeafObstacles<'a>> {
+        let Drawn { flowers, links } = drawn;
+        let leaf = &self.leaves[i];
+        let attach = leaf.attach;
+        let link_steps = self.anchors.leaves[i].map(|j| &links[&j][..]);
+        // How far each flower moves relative to the leaf's link over the clip, at most.
+        let drift: Vec<f64> = flowers
+            .iter()
+            .map(|f| {
+                f.as_ref().map_or(0.0, |f| {
+                    flutter_contact::drift(link_steps, f, attach, leaf.plate.reach)
+                })
+            })
+            .collect();
+        let close: Vec<&flutter_contact::FlowerPart> = parts
+            .iter()
+            .filter(|p| {
+                let apart = (p.proxy.centre - attach).length();
+                let within = leaf.plate.reach + p.proxy.radius + proxy.coverage;
+                apart < within + p.proxy.coverage + drift[p.flower]
+            })
+            .collect();
+        if close.is_empty() {
+            return None;
+        }
+        let points: Vec<DVec3> = proxy.points.iter().map(|p| *p - attach).collect();
+        let excluded = flutter_contact::excluded_at_rest(attach, &points, proxy.coverage, &close);
+        Some(flutter_contact::LeafObstacles {
+            link: link_steps,
+            flowers,
+            attach,
+            coverage: proxy.coverage,
+            centre: proxy.centre - attach,
+            radius: proxy.radius,
+            clusters: flutter_contact::clusters(&points),
+            points,
+            parts: close,
+            excluded,
+            dt: sway::SWAY_STEP_S,
+        })
+    }
+
+    /// Leaf i's flutter simulated again against `obstacles` from the step before its free
+    /// flutter first meets one, or None if it never does.
+    fn flutter_against(
+        &self,
+        i: usize,
+        plant: &PlantGeometry,
+        wind: &Wind,
+        obstacles: &flutter_contact::LeafObstacles,
+    ) -> Result<Option<LeafSway>, PlantSwayError> {
+        let leaf = &self.leaves[i];
+        let earlier = &leaf.record;
+        let found =
+            (0..earlier.turn.len()).find(|&n| !obstacles.touches(n, earlier.turn[n]).is_empty());
+        let Some(first) = found else {
+            return Ok(None);
+        };
+        let context = LeafContext {
+            chain: &self.chain,
+            record: self.record.as_ref(),
+            wind,
+            steps: self.steps,
+            anchors: &self.anchors,
+            sides: &self.sides,
+        };
+        let rest = &plant.leaves.placements[i];
+        let resume = (first > 0).then_some((earlier, first - 1));
+        context
+            .flutter(
+                leaf.plate.clone(),
+                (leaf.attach, self.anchors.leaves[i]),
+                (rest, leaf_unit_box(plant)),
+                |n, turn| obstacles.touches(n, turn),
+                resume,
+            )
+            .map(Some)
+            .map_err(|_| leaf_error(plant, i))
     }
 
     /// Where the points of part `part` are drawn at clip time t, as a client draws them from
@@ -1068,6 +1104,14 @@ fn chain_base<'a>(
 
 /// What every leaf's flutter in one wind shares: the stem and side axes it rides on and the
 /// air.
+/// Where the flowers and the leaves' links are drawn at every sway step, for the leaves'
+/// contacts: per flower index (only those with parts to meet) and per link id.
+#[derive(Clone, Copy)]
+struct Drawn<'a> {
+    flowers: &'a [Option<Vec<Rigid>>],
+    links: &'a HashMap<usize, Vec<Rigid>>,
+}
+
 struct LeafContext<'a> {
     chain: &'a Chain,
     record: Option<&'a SwayRecord>,
