@@ -18,6 +18,7 @@
 
 use super::fall::PetalFall;
 use super::sway::{Part, Rigid, Sway};
+use crate::geometry::intersect::blend;
 use crate::geometry::plant::PlantGeometry;
 use crate::physics::flutter::Touch;
 use crate::species::{Shedding, SpeciesTable};
@@ -127,21 +128,6 @@ pub struct FlowerPart {
     pub proxy: Proxy,
     /// When it stops being an obstacle, s from the clip's start (infinite: never).
     pub until_s: f64,
-}
-
-/// Two-phase morph blend of key surfaces at `weights` (as the bloom clip draws them).
-fn blend(keys: &[crate::geometry::Surface], weights: [f64; 2]) -> Vec<DVec3> {
-    let base = &keys[0];
-    (0..base.positions.len())
-        .map(|k| {
-            let b = base.positions[k].as_dvec3();
-            if keys.len() < 3 {
-                return b;
-            }
-            b + weights[0] * (keys[1].positions[k].as_dvec3() - b)
-                + weights[1] * (keys[2].positions[k].as_dvec3() - b)
-        })
-        .collect()
 }
 
 fn local(indices: &[u32], positions: &[DVec3]) -> Vec<[DVec3; 3]> {

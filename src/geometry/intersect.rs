@@ -21,8 +21,9 @@ pub struct PosedOrgan {
     pub triangles: Vec<[DVec3; 3]>,
 }
 
-/// Key surfaces blended with two-phase weights: base + w₁·(key₁ − base) + w₂·(key₂ − base).
-fn blend(keys: &[Surface], weights: [f64; 2]) -> Vec<DVec3> {
+/// Key surfaces blended with two-phase weights: base + w₁·(key₁ − base) + w₂·(key₂ − base),
+/// as the bloom clip draws them.
+pub fn blend(keys: &[Surface], weights: [f64; 2]) -> Vec<DVec3> {
     let base = &keys[0];
     (0..base.positions.len())
         .map(|k| {
