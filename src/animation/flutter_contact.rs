@@ -39,17 +39,18 @@ pub const CLUSTER_POINTS: usize = 12;
 
 /// Spheres about runs of [`CLUSTER_POINTS`] of `points`, in order.
 pub fn clusters(points: &[DVec3]) -> Vec<(DVec3, f64)> {
-    points
-        .chunks(CLUSTER_POINTS)
-        .map(|run| {
-            let centre = run.iter().sum::<DVec3>() / run.len() as f64;
-            let radius = run
-                .iter()
-                .map(|p| (*p - centre).length())
-                .fold(0.0, f64::max);
-            (centre, radius)
-        })
-        .collect()
+    points.chunks(CLUSTER_POINTS).map(mean_sphere).collect()
+}
+
+/// A sphere about the mean of `points` holding them all (centre, radius); the origin and 0 for
+/// none.
+fn mean_sphere(points: &[DVec3]) -> (DVec3, f64) {
+    let centre = points.iter().sum::<DVec3>() / points.len().max(1) as f64;
+    let radius = points
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(0.0, f64::max);
+    (centre, radius)
 }
 
 /// Barycentric divisions of each triangle edge at which a proxy's coverage is measured (the
@@ -94,12 +95,7 @@ impl Proxy {
                 }
             }
         }
-        let n = points.len().max(1) as f64;
-        let centre = points.iter().sum::<DVec3>() / n;
-        let radius = points
-            .iter()
-            .map(|p| (*p - centre).length())
-            .fold(0.0, f64::max);
+        let (centre, radius) = mean_sphere(&points);
         Proxy {
             points,
             coverage,
