@@ -60,23 +60,32 @@ fn index<T>(at: impl Fn() -> String, kind: &str, index: json::Index<T>, len: usi
 
 /// Every index in the document names an existing object.
 fn references(root: &json::Root) -> Check {
-    let (accessors, views, nodes) = (
-        root.accessors.len(),
-        root.buffer_views.len(),
-        root.nodes.len(),
-    );
+    scene_references(root)?;
+    node_references(root)?;
+    mesh_references(root)?;
+    data_references(root)?;
+    skin_references(root)?;
+    animation_references(root)?;
+    material_references(root)
+}
+
+fn scene_references(root: &json::Root) -> Check {
     if let Some(s) = root.scene {
         index(|| "scene".into(), "scene", s, root.scenes.len())?;
     }
     for (i, scene) in root.scenes.iter().enumerate() {
         for &n in &scene.nodes {
-            index(|| format!("scenes[{i}].nodes"), "node", n, nodes)?;
+            index(|| format!("scenes[{i}].nodes"), "node", n, root.nodes.len())?;
         }
     }
+    Ok(())
+}
+
+fn node_references(root: &json::Root) -> Check {
     for (i, node) in root.nodes.iter().enumerate() {
         let at = || format!("nodes[{i}]");
         for &c in node.children.iter().flatten() {
-            index(at, "node", c, nodes)?;
+            index(at, "node", c, root.nodes.len())?;
         }
         if let Some(m) = node.mesh {
             index(at, "mesh", m, root.meshes.len())?;
@@ -88,6 +97,11 @@ fn references(root: &json::Root) -> Check {
             index(at, "camera", c, root.cameras.len())?;
         }
     }
+    Ok(())
+}
+
+fn mesh_references(root: &json::Root) -> Check {
+    let accessors = root.accessors.len();
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
             let at = || format!("meshes[{m}].primitives[{p}]");
@@ -119,6 +133,12 @@ fn references(root: &json::Root) -> Check {
             }
         }
     }
+    Ok(())
+}
+
+/// Accessors into views, views into buffers, images into views.
+fn data_references(root: &json::Root) -> Check {
+    let views = root.buffer_views.len();
     for (i, a) in root.accessors.iter().enumerate() {
         let at = || format!("accessors[{i}]");
         if let Some(v) = a.buffer_view {
@@ -137,23 +157,36 @@ fn references(root: &json::Root) -> Check {
             root.buffers.len(),
         )?;
     }
+    for (i, image) in root.images.iter().enumerate() {
+        if let Some(v) = image.buffer_view {
+            index(|| format!("images[{i}]"), "bufferView", v, views)?;
+        }
+    }
+    Ok(())
+}
+
+fn skin_references(root: &json::Root) -> Check {
     for (i, skin) in root.skins.iter().enumerate() {
         let at = || format!("skins[{i}]");
         for &j in &skin.joints {
-            index(at, "node", j, nodes)?;
+            index(at, "node", j, root.nodes.len())?;
         }
         if let Some(s) = skin.skeleton {
-            index(at, "node", s, nodes)?;
+            index(at, "node", s, root.nodes.len())?;
         }
         if let Some(a) = skin.inverse_bind_matrices {
-            index(at, "accessor", a, accessors)?;
+            index(at, "accessor", a, root.accessors.len())?;
         }
     }
+    Ok(())
+}
+
+fn animation_references(root: &json::Root) -> Check {
     for (k, anim) in root.animations.iter().enumerate() {
         for (c, ch) in anim.channels.iter().enumerate() {
             let at = || format!("animations[{k}].channels[{c}]");
             index(at, "sampler", ch.sampler, anim.samplers.len())?;
-            index(at, "node", ch.target.node, nodes)?;
+            index(at, "node", ch.target.node, root.nodes.len())?;
             // The gltf crate unwraps the path when a channel is read.
             if let Checked::Invalid = ch.target.path {
                 return Err(format!("{}.target.path: not a glTF animation path", at()));
@@ -164,20 +197,20 @@ fn references(root: &json::Root) -> Check {
             if let Checked::Invalid = sampler.interpolation {
                 return Err(format!("{}.interpolation: not a glTF interpolation", at()));
             }
-            index(at, "accessor", sampler.input, accessors)?;
-            index(at, "accessor", sampler.output, accessors)?;
+            index(at, "accessor", sampler.input, root.accessors.len())?;
+            index(at, "accessor", sampler.output, root.accessors.len())?;
         }
     }
+    Ok(())
+}
+
+/// Textures into images and samplers, materials into textures.
+fn material_references(root: &json::Root) -> Check {
     for (i, t) in root.textures.iter().enumerate() {
         let at = || format!("textures[{i}]");
         index(at, "image", t.source, root.images.len())?;
         if let Some(s) = t.sampler {
             index(at, "sampler", s, root.samplers.len())?;
-        }
-    }
-    for (i, image) in root.images.iter().enumerate() {
-        if let Some(v) = image.buffer_view {
-            index(|| format!("images[{i}]"), "bufferView", v, views)?;
         }
     }
     for (i, m) in root.materials.iter().enumerate() {
