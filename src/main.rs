@@ -24,73 +24,7 @@ enum Command {
     /// --species-dir DIR a name means DIR/<name>.json instead. A species whose table is invalid
     /// is reported with the file and field and writes no file (an existing one is left
     /// untouched); the others are still built; the exit code is non-zero if any failed.
-    Build {
-        /// Species names or table paths; none = every bundled table (or every table in
-        /// --species-dir).
-        species: Vec<String>,
-        /// Output folder.
-        #[arg(short = 'o', long = "out", default_value = "out")]
-        out: PathBuf,
-        /// Read species names from this folder's tables instead of the bundled ones.
-        #[arg(long)]
-        species_dir: Option<PathBuf>,
-        /// Also write a contact sheet of every clip to DIR/previews/<species>-<clip>.png.
-        #[arg(long)]
-        previews: bool,
-        /// Print the fall figures per species and wind (release-to-rest time, descent speed,
-        /// drift, flutter frequency, keyframes before/after reduction, simulation time).
-        #[arg(long)]
-        report: bool,
-        /// Print the wall time of each pipeline stage per species.
-        #[arg(long)]
-        timings: bool,
-        /// Wind of the lifecycle clip: calm, breeze or strong.
-        #[arg(long, default_value = "breeze", value_parser = ["calm", "breeze", "strong"])]
-        wind: String,
-        /// Materials: `extended` adds the tables' translucency, sheen and gloss as glTF
-        /// extensions (used, not required: other clients show the core material); `core` writes
-        /// core metallic-roughness only. Normal maps are core glTF and kept in both.
-        #[arg(long, default_value = "extended", value_parser = ["extended", "core"])]
-        materials: String,
-        /// Layout: `nodes` gives every part its own node and mesh moved by TRS channels (the
-        /// README's node tree); `skinned` writes one skinned mesh per material for the whole
-        /// plant, every part a joint, the same clips as joint animation (fewest draw calls;
-        /// what Unreal imports animated).
-        #[arg(long, default_value = "nodes", value_parser = ["nodes", "skinned"])]
-        layout: String,
-        /// Tessellation intervals along each petal and leaf, 2..=256 (base and tip are single
-        /// points, so one interval would hold no triangle).
-        #[arg(long, default_value_t = Resolution::default().nu as u16,
-              value_parser = clap::value_parser!(u16).range(2..=256))]
-        resolution_u: u16,
-        /// Tessellation intervals across each petal and leaf, 1..=256.
-        #[arg(long, default_value_t = Resolution::default().nv as u16,
-              value_parser = clap::value_parser!(u16).range(1..=256))]
-        resolution_v: u16,
-        /// Threads building species and winds at once (default: the available parallelism).
-        /// The files are the same bytes whatever the count.
-        #[arg(short = 'j', long, value_parser = clap::value_parser!(u16).range(1..=256))]
-        jobs: Option<u16>,
-        /// Largest edge of the stored textures, pixels (larger ones are downsampled; the
-        /// leaves are synthesised at 512, petals and stem at 256).
-        #[arg(long, default_value_t = florigen::texture::DEFAULT_MAX_SIZE, value_parser = clap::value_parser!(u32).range(8..=4096))]
-        texture_size: u32,
-        /// Smaller files for clients that read EXT_meshopt_compression and EXT_texture_webp
-        /// (declared required): meshopt-compressed geometry and animation, lossy WebP
-        /// textures. Motion stays within 0.1 mm of the default file.
-        #[arg(long)]
-        compress: bool,
-        /// Build N individuals of each species instead of its typical plant: each number a
-        /// table gives as a range {"min": a, "max": b} is drawn anew per individual. Individual
-        /// k has seed S + k (S from --seed, default 0) and is written to
-        /// DIR/<species>.v<S+k>.glb; the same seed gives the same bytes.
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000))]
-        variants: Option<u32>,
-        /// Build the individual of seed S of each species (with --variants: the first of N),
-        /// written to DIR/<species>.v<S>.glb.
-        #[arg(long, value_name = "S")]
-        seed: Option<u64>,
-    },
+    Build(BuildArgs),
     /// List the species florigen can build (bundled, or in --species-dir) and their clips.
     List {
         /// List this folder's tables instead of the bundled ones.
@@ -161,61 +95,121 @@ enum Command {
     },
 }
 
+/// The arguments of `florigen build` (its help is the doc of `Command::Build`).
+#[derive(clap::Args)]
+struct BuildArgs {
+    /// Species names or table paths; none = every bundled table (or every table in
+    /// --species-dir).
+    species: Vec<String>,
+    /// Output folder.
+    #[arg(short = 'o', long = "out", default_value = "out")]
+    out: PathBuf,
+    /// Read species names from this folder's tables instead of the bundled ones.
+    #[arg(long)]
+    species_dir: Option<PathBuf>,
+    /// Also write a contact sheet of every clip to DIR/previews/<species>-<clip>.png.
+    #[arg(long)]
+    previews: bool,
+    /// Print the fall figures per species and wind (release-to-rest time, descent speed,
+    /// drift, flutter frequency, keyframes before/after reduction, simulation time).
+    #[arg(long)]
+    report: bool,
+    /// Print the wall time of each pipeline stage per species.
+    #[arg(long)]
+    timings: bool,
+    /// Wind of the lifecycle clip: calm, breeze or strong.
+    #[arg(long, default_value = "breeze", value_parser = ["calm", "breeze", "strong"])]
+    wind: String,
+    /// Materials: `extended` adds the tables' translucency, sheen and gloss as glTF
+    /// extensions (used, not required: other clients show the core material); `core` writes
+    /// core metallic-roughness only. Normal maps are core glTF and kept in both.
+    #[arg(long, default_value = "extended", value_parser = ["extended", "core"])]
+    materials: String,
+    /// Layout: `nodes` gives every part its own node and mesh moved by TRS channels (the
+    /// README's node tree); `skinned` writes one skinned mesh per material for the whole
+    /// plant, every part a joint, the same clips as joint animation (fewest draw calls;
+    /// what Unreal imports animated).
+    #[arg(long, default_value = "nodes", value_parser = ["nodes", "skinned"])]
+    layout: String,
+    /// Tessellation intervals along each petal and leaf, 2..=256 (base and tip are single
+    /// points, so one interval would hold no triangle).
+    #[arg(long, default_value_t = Resolution::default().nu as u16,
+          value_parser = clap::value_parser!(u16).range(2..=256))]
+    resolution_u: u16,
+    /// Tessellation intervals across each petal and leaf, 1..=256.
+    #[arg(long, default_value_t = Resolution::default().nv as u16,
+          value_parser = clap::value_parser!(u16).range(1..=256))]
+    resolution_v: u16,
+    /// Threads building species and winds at once (default: the available parallelism).
+    /// The files are the same bytes whatever the count.
+    #[arg(short = 'j', long, value_parser = clap::value_parser!(u16).range(1..=256))]
+    jobs: Option<u16>,
+    /// Largest edge of the stored textures, pixels (larger ones are downsampled; the
+    /// leaves are synthesised at 512, petals and stem at 256).
+    #[arg(long, default_value_t = florigen::texture::DEFAULT_MAX_SIZE, value_parser = clap::value_parser!(u32).range(8..=4096))]
+    texture_size: u32,
+    /// Smaller files for clients that read EXT_meshopt_compression and EXT_texture_webp
+    /// (declared required): meshopt-compressed geometry and animation, lossy WebP
+    /// textures. Motion stays within 0.1 mm of the default file.
+    #[arg(long)]
+    compress: bool,
+    /// Build N individuals of each species instead of its typical plant: each number a
+    /// table gives as a range {"min": a, "max": b} is drawn anew per individual. Individual
+    /// k has seed S + k (S from --seed, default 0) and is written to
+    /// DIR/<species>.v<S+k>.glb; the same seed gives the same bytes.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    variants: Option<u32>,
+    /// Build the individual of seed S of each species (with --variants: the first of N),
+    /// written to DIR/<species>.v<S>.glb.
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+}
+
+impl BuildArgs {
+    /// The library's build config for these arguments.
+    fn config(self) -> BuildConfig {
+        let textures = florigen::texture::Encoding {
+            max_size: self.texture_size,
+            ..Default::default()
+        };
+        BuildConfig {
+            inputs: self.species,
+            species_dir: self.species_dir,
+            out_dir: self.out,
+            resolution: Resolution {
+                nu: self.resolution_u.into(),
+                nv: self.resolution_v.into(),
+            },
+            previews: self.previews,
+            lifecycle_wind: florigen::physics::Beaufort::from_name(&self.wind)
+                .expect("clap checked the name"),
+            materials: MaterialMode::from_name(&self.materials).expect("clap checked the name"),
+            layout: florigen::layout::Layout::from_name(&self.layout)
+                .expect("clap checked the name"),
+            jobs: self.jobs.map_or_else(build::default_jobs, usize::from),
+            write: if self.compress {
+                florigen::gltf_writer::WriteOptions::compressed(textures)
+            } else {
+                florigen::gltf_writer::WriteOptions {
+                    textures,
+                    compress: false,
+                }
+            },
+            population: (self.variants.is_some() || self.seed.is_some()).then(|| {
+                build::Population {
+                    first_seed: self.seed.unwrap_or(0),
+                    count: self.variants.unwrap_or(1),
+                }
+            }),
+        }
+    }
+}
+
 fn main() -> ExitCode {
     match Cli::parse().command {
-        Command::Build {
-            species,
-            out,
-            species_dir,
-            previews,
-            report,
-            timings,
-            wind,
-            materials,
-            layout,
-            resolution_u,
-            resolution_v,
-            jobs,
-            texture_size,
-            compress,
-            variants,
-            seed,
-        } => {
-            let config = BuildConfig {
-                inputs: species,
-                species_dir,
-                out_dir: out,
-                resolution: Resolution {
-                    nu: resolution_u.into(),
-                    nv: resolution_v.into(),
-                },
-                previews,
-                lifecycle_wind: florigen::physics::Beaufort::from_name(&wind)
-                    .expect("clap checked the name"),
-                materials: MaterialMode::from_name(&materials).expect("clap checked the name"),
-                layout: florigen::layout::Layout::from_name(&layout)
-                    .expect("clap checked the name"),
-                jobs: jobs.map_or_else(build::default_jobs, usize::from),
-                write: {
-                    let textures = florigen::texture::Encoding {
-                        max_size: texture_size,
-                        ..Default::default()
-                    };
-                    if compress {
-                        florigen::gltf_writer::WriteOptions::compressed(textures)
-                    } else {
-                        florigen::gltf_writer::WriteOptions {
-                            textures,
-                            compress: false,
-                        }
-                    }
-                },
-                population: (variants.is_some() || seed.is_some()).then(|| build::Population {
-                    first_seed: seed.unwrap_or(0),
-                    count: variants.unwrap_or(1),
-                }),
-            };
-            run_build(&config, report, timings)
+        Command::Build(args) => {
+            let (report, timings) = (args.report, args.timings);
+            run_build(&args.config(), report, timings)
         }
         Command::List { species_dir, out } => {
             match florigen::listing::listing(species_dir.as_deref(), &out) {
@@ -347,35 +341,8 @@ fn run_build(config: &BuildConfig, report: bool, timings: bool) -> ExitCode {
     }
     let started = std::time::Instant::now();
     let total = tables.len();
-    let print_progress = |k: usize, result: &Result<build::Built, build::BuildError>| match result {
-        Ok(b) => {
-            println!(
-                "[{}/{total}] {:<10} -> {} ({:.0} KiB, {:.2} s)",
-                k + 1,
-                b.name,
-                b.output.display(),
-                b.bytes as f64 / 1024.0,
-                b.seconds
-            );
-            for warning in &b.warnings {
-                eprintln!("warning: {warning}");
-            }
-            if timings {
-                let stages: Vec<String> = b
-                    .timings
-                    .stages
-                    .iter()
-                    .map(|(s, t)| format!("{s} {t:.3} s"))
-                    .collect();
-                println!("      timings: {}", stages.join(", "));
-            }
-            print_previews(&b.previews);
-        }
-        Err(e) => eprintln!(
-            "[{}/{total}] {:<10} FAILED\nerror: {e}",
-            k + 1,
-            tables[k].stem()
-        ),
+    let print_progress = |k: usize, result: &Result<build::Built, build::BuildError>| {
+        print_progress(k, total, &tables[k].stem(), result, timings)
     };
     let results = match build::build_all(&tables, config, print_progress) {
         Ok(r) => r,
@@ -394,6 +361,49 @@ fn run_build(config: &BuildConfig, report: bool, timings: bool) -> ExitCode {
     if report {
         print_report(&reports);
     }
+    print_summary(config, total, failed, seconds)
+}
+
+/// One line per species as it is done, in input order.
+fn print_progress(
+    k: usize,
+    total: usize,
+    stem: &str,
+    result: &Result<build::Built, build::BuildError>,
+    timings: bool,
+) {
+    let b = match result {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("[{}/{total}] {stem:<10} FAILED\nerror: {e}", k + 1);
+            return;
+        }
+    };
+    println!(
+        "[{}/{total}] {:<10} -> {} ({:.0} KiB, {:.2} s)",
+        k + 1,
+        b.name,
+        b.output.display(),
+        b.bytes as f64 / 1024.0,
+        b.seconds
+    );
+    for warning in &b.warnings {
+        eprintln!("warning: {warning}");
+    }
+    if timings {
+        let stages: Vec<String> = b
+            .timings
+            .stages
+            .iter()
+            .map(|(s, t)| format!("{s} {t:.3} s"))
+            .collect();
+        println!("      timings: {}", stages.join(", "));
+    }
+    print_previews(&b.previews);
+}
+
+/// The build's last line, and its exit code: failure if any species failed.
+fn print_summary(config: &BuildConfig, total: usize, failed: usize, seconds: f64) -> ExitCode {
     let built = match config.population {
         Some(p) => format!("{total} individuals ({} per species)", p.count),
         None => format!("{total} species"),
