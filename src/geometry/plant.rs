@@ -256,6 +256,24 @@ struct HabitBuilder<'a> {
     petioles: Vec<(f64, usize)>,
 }
 
+/// Where one leaf grows, as [`HabitBuilder::leaf_spots`] finds it.
+struct LeafSpot {
+    /// The frame on its axis at the node.
+    frame: AxisFrame,
+    /// The leaf's own rotation (its azimuth about the axis).
+    rotation: DQuat,
+    /// The blade's scale.
+    scale: f64,
+    /// Leaves at its node (a blade stands off further when several share a node).
+    per_node: u32,
+    /// Its petiole's length against the table's.
+    petiole_scale: f64,
+    /// The table field it comes from, for messages.
+    field: String,
+    /// The axis it grows on.
+    parent: AxisRef,
+}
+
 /// A placed branch: its axis index and the scale of its leaf distances.
 struct PlacedBranch {
     axis: usize,
@@ -395,75 +413,51 @@ impl HabitBuilder<'_> {
         branches: &[PlacedBranch],
         keys: &[Surface],
     ) -> (Vec<Placement>, Vec<LeafSite>) {
+        let spots = self.leaf_spots(branches);
+        spots
+            .into_iter()
+            .enumerate()
+            .map(|(i, spot)| self.place_leaf(i, spot, keys))
+            .unzip()
+    }
+
+    /// Where each leaf grows, in the order of [`Self::leaves`], before any petiole is made.
+    fn leaf_spots(&self, branches: &[PlacedBranch]) -> Vec<LeafSpot> {
         let leaves = &self.table.leaves;
-        let mut placements = Vec::new();
-        let mut sites = Vec::new();
-        let mut add = |me: &mut Self,
-                       frame: AxisFrame,
-                       (rotation, scale): (DQuat, f64),
-                       (per_node, petiole_scale): (u32, f64),
-                       site: (String, AxisRef)| {
-            let i = placements.len();
-            let petiole_shape = leaves
-                .petiole
-                .as_ref()
-                .map(|spec| me.petiole_shape(spec, petiole_scale));
-            let (translation, petiole) = match petiole_shape {
-                Some(shape) => {
-                    let name = crate::names::petiole(i);
-                    let axis = me.axis(
-                        (name, AxisKind::Petiole),
-                        &frame,
-                        0.0,
-                        shape,
-                        "leaves.petiole".into(),
-                    );
-                    me.axes[axis].placement.rotation = rotation;
-                    let tip = me.shapes[shape].shape.tip(&me.axes[axis].placement);
-                    (tip.origin, Some(axis))
-                }
-                None => {
-                    let along = rotation.inverse() * (frame.rotation * DVec3::Y);
-                    let out = standoff(keys, scale, frame.radius, along, per_node);
-                    (frame.origin + rotation * DVec3::new(out, 0.0, 0.0), None)
-                }
-            };
-            placements.push(Placement {
-                name: crate::names::leaf(i),
-                translation,
-                rotation,
-                scale,
-            });
-            sites.push(LeafSite {
-                field: site.0,
-                parent: site.1,
-                attach: frame.origin,
-                parent_radius: frame.radius,
-                petiole,
-            });
-        };
+        let mut spots = Vec::new();
         for (i, leaf) in leaves.items.iter().enumerate() {
             let (centre, radius) = self.stem.at_height(leaf.attach_height_m);
-            let rotation = DQuat::from_rotation_y(leaf.azimuth_deg.to_radians());
             let direction = self.stem.direction_at_height(leaf.attach_height_m);
-            let frame = AxisFrame {
-                origin: centre,
-                rotation: DQuat::from_rotation_arc(DVec3::Y, direction),
-                radius,
-            };
-            let site = (format!("leaves.items[{i}]"), AxisRef::Stem);
-            add(self, frame, (rotation, leaf.scale), (1, 1.0), site);
+            spots.push(LeafSpot {
+                frame: AxisFrame {
+                    origin: centre,
+                    rotation: DQuat::from_rotation_arc(DVec3::Y, direction),
+                    radius,
+                },
+                rotation: DQuat::from_rotation_y(leaf.azimuth_deg.to_radians()),
+                scale: leaf.scale,
+                per_node: 1,
+                petiole_scale: 1.0,
+                field: format!("leaves.items[{i}]"),
+                parent: AxisRef::Stem,
+            });
         }
         if let Some(arrangement) = &leaves.arrangement {
             let per_node = arrangement.resolved().per_node;
             let petioles = arrangement.petiole_scales();
-            for ((along, azimuth, scale), petiole) in
+            for ((along, azimuth, scale), petiole_scale) in
                 arrangement.leaves(1.0).into_iter().zip(petioles)
             {
                 let frame = axis::stem_frame(self.stem, along);
-                let rotation = frame.turned(azimuth);
-                let site = ("leaves.arrangement".into(), AxisRef::Stem);
-                add(self, frame, (rotation, scale), (per_node, petiole), site);
+                spots.push(LeafSpot {
+                    frame,
+                    rotation: frame.turned(azimuth),
+                    scale,
+                    per_node,
+                    petiole_scale,
+                    field: "leaves.arrangement".into(),
+                    parent: AxisRef::Stem,
+                });
             }
         }
         for branch in branches {
@@ -472,24 +466,75 @@ impl HabitBuilder<'_> {
             };
             let per_node = arrangement.resolved().per_node;
             let petioles = arrangement.petiole_scales();
-            for ((along, azimuth, scale), petiole) in arrangement
+            let axis = &self.axes[branch.axis];
+            for ((along, azimuth, scale), petiole_scale) in arrangement
                 .leaves(branch.leaf_scale)
                 .into_iter()
                 .zip(petioles)
             {
-                let axis = &self.axes[branch.axis];
                 let frame = self.shapes[axis.shape]
                     .shape
                     .frame_at(&axis.placement, along);
-                let rotation = frame.turned(azimuth);
-                let site = (
-                    format!("{}.leaves", branch.field),
-                    AxisRef::Side(branch.axis),
-                );
-                add(self, frame, (rotation, scale), (per_node, petiole), site);
+                spots.push(LeafSpot {
+                    frame,
+                    rotation: frame.turned(azimuth),
+                    scale,
+                    per_node,
+                    petiole_scale,
+                    field: format!("{}.leaves", branch.field),
+                    parent: AxisRef::Side(branch.axis),
+                });
             }
         }
-        (placements, sites)
+        spots
+    }
+
+    /// Leaf `i` at `spot`: on the tip of its petiole if the table gives one, else standing off
+    /// its axis as far as [`standoff`] says the blade needs.
+    fn place_leaf(&mut self, i: usize, spot: LeafSpot, keys: &[Surface]) -> (Placement, LeafSite) {
+        let LeafSpot {
+            frame, rotation, ..
+        } = spot;
+        let petiole_shape = self
+            .table
+            .leaves
+            .petiole
+            .as_ref()
+            .map(|spec| self.petiole_shape(spec, spot.petiole_scale));
+        let (translation, petiole) = match petiole_shape {
+            Some(shape) => {
+                let name = crate::names::petiole(i);
+                let axis = self.axis(
+                    (name, AxisKind::Petiole),
+                    &frame,
+                    0.0,
+                    shape,
+                    "leaves.petiole".into(),
+                );
+                self.axes[axis].placement.rotation = rotation;
+                let tip = self.shapes[shape].shape.tip(&self.axes[axis].placement);
+                (tip.origin, Some(axis))
+            }
+            None => {
+                let along = rotation.inverse() * (frame.rotation * DVec3::Y);
+                let out = standoff(keys, spot.scale, frame.radius, along, spot.per_node);
+                (frame.origin + rotation * DVec3::new(out, 0.0, 0.0), None)
+            }
+        };
+        let placement = Placement {
+            name: crate::names::leaf(i),
+            translation,
+            rotation,
+            scale: spot.scale,
+        };
+        let site = LeafSite {
+            field: spot.field,
+            parent: spot.parent,
+            attach: frame.origin,
+            parent_radius: frame.radius,
+            petiole,
+        };
+        (placement, site)
     }
 
     /// The shape of a petiole `scale` times the table's length, shared by the petioles of that
