@@ -17,8 +17,8 @@ use super::solid::{self, lobes, profile, Frame, Revolved};
 use super::tube::{self, StalkTip, TubeControls, TubeResolution};
 use super::Surface;
 use crate::species::{
-    Androecium, AntherAttachment, AntherShape, Calyx, Colour, Column, Gynoecium, SeedHead,
-    SpeciesTable, StalkPose,
+    Androecium, AntherAttachment, AntherShape, Calyx, Colour, Column, Gynoecium, Ovary, SeedHead,
+    SpeciesTable, StalkPose, Stigma,
 };
 use glam::{DQuat, DVec3};
 use std::f64::consts::TAU;
@@ -287,13 +287,13 @@ pub fn style_key(gyn: &Gynoecium, pose: &StalkPose) -> (Option<TubeControls>, Fr
     ((pose.length_m > 0.0).then_some(controls), stigma)
 }
 
-fn add_pistil(organs: &mut FlowerOrgans, table: &SpeciesTable, gyn: &Gynoecium) {
-    let ovary = &gyn.ovary;
+/// The ovary as a solid of revolution, ridged where the table gives ridges.
+fn ovary_solid(ovary: &Ovary) -> Surface {
     let ridges = lobes::cut(
         ovary.ridges.max(1),
         if ovary.ridges > 0 { 0.18 } else { 0.0 },
     );
-    let ovary_surface = Revolved {
+    Revolved {
         start: 0.0,
         length: ovary.length_m,
         radius_x: ovary.radius_m,
@@ -305,8 +305,11 @@ fn add_pistil(organs: &mut FlowerOrgans, table: &SpeciesTable, gyn: &Gynoecium) 
         },
         lobe: &ridges,
     }
-    .surface(SOLID_ROWS, 4 * SOLID_COLUMNS);
-    let stigma = &gyn.stigma;
+    .surface(SOLID_ROWS, 4 * SOLID_COLUMNS)
+}
+
+/// The stigma as a knob in its own frame, lobed where the table gives several lobes.
+fn stigma_solid(stigma: &Stigma) -> Surface {
     let stigma_lobes = lobes::cut(
         stigma.lobes,
         if stigma.lobes > 1 {
@@ -315,7 +318,7 @@ fn add_pistil(organs: &mut FlowerOrgans, table: &SpeciesTable, gyn: &Gynoecium) 
             0.0
         },
     );
-    let stigma_local = Revolved {
+    Revolved {
         start: 0.0,
         length: stigma.length_m,
         radius_x: stigma.radius_m,
@@ -323,15 +326,14 @@ fn add_pistil(organs: &mut FlowerOrgans, table: &SpeciesTable, gyn: &Gynoecium) 
         profile: &profile::knob,
         lobe: &stigma_lobes,
     }
-    .surface(SOLID_ROWS, 4 * SOLID_COLUMNS);
-    let keys: Vec<_> = gyn
-        .style
-        .shapes
-        .keys()
-        .map(|(_, pose)| style_key(gyn, pose))
-        .into_iter()
-        .collect();
-    let ovary_mesh = organs.mesh("ovary", &ovary.color, 0.6, vec![ovary_surface]);
+    .surface(SOLID_ROWS, 4 * SOLID_COLUMNS)
+}
+
+fn add_pistil(organs: &mut FlowerOrgans, table: &SpeciesTable, gyn: &Gynoecium) {
+    let (ovary, stigma) = (&gyn.ovary, &gyn.stigma);
+    let stigma_local = stigma_solid(stigma);
+    let keys = gyn.style.shapes.keys().map(|(_, pose)| style_key(gyn, pose));
+    let ovary_mesh = organs.mesh("ovary", &ovary.color, 0.6, vec![ovary_solid(ovary)]);
     let stigma_mesh = organs.mesh(
         "stigma",
         &stigma.color,
