@@ -495,11 +495,8 @@ fn primitive_accessors<'a>(
         .into_iter()
 }
 
-fn read_primitive(
-    at: &str,
-    prim: &gltf::Primitive,
-    buffers: &[gltf::buffer::Data],
-) -> Result<PrimitiveData, String> {
+/// The attributes florigen reads have the element types glTF allows them.
+fn attribute_kinds(at: &str, prim: &gltf::Primitive) -> Result<(), String> {
     use gltf::accessor::{DataType as D, Dimensions as K};
     use gltf::Semantic as S;
     for (semantic, a) in prim.attributes() {
@@ -512,6 +509,34 @@ fn read_primitive(
             _ => {}
         }
     }
+    Ok(())
+}
+
+/// An optional vertex attribute `what` of primitive `at`: absent, or one element per vertex
+/// (`vertices` of them), every component finite.
+fn vertex_attribute<T, const N: usize>(
+    at: &str,
+    what: &str,
+    values: Vec<T>,
+    vertices: usize,
+    components: impl Fn(&T) -> [f32; N],
+) -> Result<Vec<T>, String> {
+    if !values.is_empty() && values.len() != vertices {
+        return Err(format!(
+            "{at}.{what}: {} elements for {vertices} vertices",
+            values.len()
+        ));
+    }
+    all_finite(&format!("{at}.{what}"), values.iter().flat_map(components))?;
+    Ok(values)
+}
+
+fn read_primitive(
+    at: &str,
+    prim: &gltf::Primitive,
+    buffers: &[gltf::buffer::Data],
+) -> Result<PrimitiveData, String> {
+    attribute_kinds(at, prim)?;
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<Vec3> = reader
         .read_positions()
@@ -519,46 +544,24 @@ fn read_primitive(
         .map(Vec3::from)
         .collect();
     let n = positions.len();
-    all_finite(
-        &format!("{at}.POSITION"),
-        positions.iter().flat_map(|p| p.to_array()),
-    )?;
-    let same_count = |what: &str, len: usize| {
-        if len == 0 || len == n {
-            Ok(())
-        } else {
-            Err(format!("{at}.{what}: {len} elements for {n} vertices"))
-        }
-    };
-    let normals: Vec<Vec3> = reader
+    let positions = vertex_attribute(at, "POSITION", positions, n, Vec3::to_array)?;
+    let normals = reader
         .read_normals()
         .map_or_else(Vec::new, |r| r.map(Vec3::from).collect());
-    same_count("NORMAL", normals.len())?;
-    all_finite(
-        &format!("{at}.NORMAL"),
-        normals.iter().flat_map(|p| p.to_array()),
-    )?;
-    let uvs: Vec<Vec2> = reader
+    let normals = vertex_attribute(at, "NORMAL", normals, n, Vec3::to_array)?;
+    let uvs = reader
         .read_tex_coords(0)
         .map_or_else(Vec::new, |r| r.into_f32().map(Vec2::from).collect());
-    same_count("TEXCOORD_0", uvs.len())?;
-    all_finite(
-        &format!("{at}.TEXCOORD_0"),
-        uvs.iter().flat_map(|p| p.to_array()),
-    )?;
+    let uvs = vertex_attribute(at, "TEXCOORD_0", uvs, n, Vec2::to_array)?;
     let indices = read_indices(at, prim, &reader, n)?;
     let joints: Vec<[u16; 4]> = reader
         .read_joints(0)
         .map_or_else(Vec::new, |r| r.into_u16().collect());
-    same_count("JOINTS_0", joints.len())?;
-    let weights: Vec<Vec4> = reader
+    let joints = vertex_attribute(at, "JOINTS_0", joints, n, |j| j.map(f32::from))?;
+    let weights = reader
         .read_weights(0)
         .map_or_else(Vec::new, |r| r.into_f32().map(Vec4::from).collect());
-    same_count("WEIGHTS_0", weights.len())?;
-    all_finite(
-        &format!("{at}.WEIGHTS_0"),
-        weights.iter().flat_map(|p| p.to_array()),
-    )?;
+    let weights = vertex_attribute(at, "WEIGHTS_0", weights, n, Vec4::to_array)?;
     if joints.len() != weights.len() {
         return Err(format!("{at}: JOINTS_0 and WEIGHTS_0 must come together"));
     }
@@ -802,13 +805,10 @@ fn bytes_read(accessors: impl Iterator<Item = (Option<(usize, usize)>, usize)>) 
     total
 }
 
-fn read_channel(
-    at: &str,
-    ch: &gltf::animation::Channel,
-    buffers: &[gltf::buffer::Data],
-) -> Result<ChannelData, String> {
+/// A channel's sampler has the accessor types glTF allows its target path.
+fn channel_kinds(at: &str, ch: &gltf::animation::Channel) -> Result<(), String> {
     use gltf::accessor::{DataType as D, Dimensions as K};
-    use gltf::animation::{util::ReadOutputs, Property};
+    use gltf::animation::Property;
     let sampler = ch.sampler();
     expect_kind(
         &format!("{at}: its sampler's input"),
@@ -820,21 +820,24 @@ fn read_channel(
     let out = format!("{at}: its sampler's output");
     let any_int = [D::F32, D::I8, D::U8, D::I16, D::U16];
     match ch.target().property() {
-        Property::Translation | Property::Scale => expect_kind(&out, &output, K::Vec3, &[D::F32])?,
-        Property::Rotation => expect_kind(&out, &output, K::Vec4, &any_int)?,
-        Property::MorphTargetWeights => expect_kind(&out, &output, K::Scalar, &any_int)?,
+        Property::Translation | Property::Scale => expect_kind(&out, &output, K::Vec3, &[D::F32]),
+        Property::Rotation => expect_kind(&out, &output, K::Vec4, &any_int),
+        Property::MorphTargetWeights => expect_kind(&out, &output, K::Scalar, &any_int),
     }
-    let reader = ch.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-    let times: Vec<f32> = reader
-        .read_inputs()
-        .ok_or_else(|| format!("{at}: its input cannot be read"))?
-        .collect();
-    if times.iter().any(|t| !t.is_finite() || *t < 0.0) || times.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(format!(
-            "{at}: key times must be finite, non-negative and strictly increasing"
-        ));
-    }
-    let (path, values, width): (Path_, Vec<f32>, usize) = match reader
+}
+
+/// A channel's output values as f32 (normalized integers decoded), with its path and the
+/// values per key of one curve (for weights, the node's morph targets).
+fn channel_values<'a, 's, F>(
+    at: &str,
+    ch: &gltf::animation::Channel,
+    reader: &gltf::animation::Reader<'a, 's, F>,
+) -> Result<(Path_, Vec<f32>, usize), String>
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    use gltf::animation::util::ReadOutputs;
+    let values: (Path_, Vec<f32>, usize) = match reader
         .read_outputs()
         .ok_or_else(|| format!("{at}: its output cannot be read"))?
     {
@@ -850,8 +853,28 @@ fn read_channel(
             (Path_::Weights, v.into_f32().collect(), w)
         }
     };
-    all_finite(&format!("{at}: its output"), values.iter().copied())?;
-    let interpolation = match sampler.interpolation() {
+    all_finite(&format!("{at}: its output"), values.1.iter().copied())?;
+    Ok(values)
+}
+
+fn read_channel(
+    at: &str,
+    ch: &gltf::animation::Channel,
+    buffers: &[gltf::buffer::Data],
+) -> Result<ChannelData, String> {
+    channel_kinds(at, ch)?;
+    let reader = ch.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let times: Vec<f32> = reader
+        .read_inputs()
+        .ok_or_else(|| format!("{at}: its input cannot be read"))?
+        .collect();
+    if times.iter().any(|t| !t.is_finite() || *t < 0.0) || times.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(format!(
+            "{at}: key times must be finite, non-negative and strictly increasing"
+        ));
+    }
+    let (path, values, width) = channel_values(at, ch, &reader)?;
+    let interpolation = match ch.sampler().interpolation() {
         gltf::animation::Interpolation::Step => Interp::Step,
         gltf::animation::Interpolation::Linear => Interp::Linear,
         gltf::animation::Interpolation::CubicSpline => Interp::CubicSpline,
