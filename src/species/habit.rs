@@ -683,6 +683,14 @@ fn arrangement(c: &mut Checker, p: &str, a: &LeafArrangement, axis_length: Optio
             ),
         );
     }
+    arrangement_span(c, p, a, axis_length);
+    arrangement_scales(c, p, a);
+}
+
+/// The nodes run from `from_m` up to `to_m` on the axis, at least [`MIN_INTERNODE_M`] apart.
+fn arrangement_span(c: &mut Checker, p: &str, a: &LeafArrangement, axis_length: Option<f64>) {
+    let field = |name: &str| format!("{p}.{name}");
+    let phyllo = a.resolved();
     let length = axis_length
         .filter(|l| l.is_finite())
         .unwrap_or(f64::INFINITY);
@@ -714,6 +722,12 @@ fn arrangement(c: &mut Checker, p: &str, a: &LeafArrangement, axis_length: Optio
             );
         }
     }
+}
+
+/// The arrangement's angles, and its blades' and petioles' scales from the lowest node to the
+/// highest.
+fn arrangement_scales(c: &mut Checker, p: &str, a: &LeafArrangement) {
+    let field = |name: &str| format!("{p}.{name}");
     if let Some(d) = a.divergence_deg {
         c.angle(&field("divergence_deg"), d);
     }
@@ -816,6 +830,18 @@ fn inflorescence(
             format!("a {:?} needs a pedicel for its lateral flowers", f.kind),
         );
     }
+    laterals_fit(c, f, laterals, stem_length);
+    if let Some(pedicel) = &f.pedicel {
+        // The stem is thinnest where the highest flower sits.
+        let parent = radius_at(if laterals > 0 { f.to } else { 1.0 });
+        axis(c, &format!("{p}.pedicel"), pedicel, MAX_PEDICEL_M, parent);
+    }
+}
+
+/// `laterals` flowers fit between `from` and `to` on a stem `stem_length` long, at least
+/// [`MIN_INTERNODE_M`] apart.
+fn laterals_fit(c: &mut Checker, f: &Inflorescence, laterals: u32, stem_length: Option<f64>) {
+    let p = "habit.flowers";
     if let (Some(length), true) = (stem_length, laterals > 1) {
         let spacing = (f.to - f.from) * length / (laterals - 1) as f64;
         if (0.0..MIN_INTERNODE_M).contains(&spacing) {
@@ -827,11 +853,6 @@ fn inflorescence(
                 ),
             );
         }
-    }
-    if let Some(pedicel) = &f.pedicel {
-        // The stem is thinnest where the highest flower sits.
-        let parent = radius_at(if laterals > 0 { f.to } else { 1.0 });
-        axis(c, &format!("{p}.pedicel"), pedicel, MAX_PEDICEL_M, parent);
     }
 }
 
