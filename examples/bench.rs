@@ -234,7 +234,7 @@ fn micro_benchmarks() {
     );
 
     let exemplar = venation::grow(table.seed);
-    let n = leaves::TEXTURE_SIZE;
+    let n = leaves::FULL_SIZE;
     let synth = median(|| {
         synthesis::tile_and_blend(
             &[&exemplar.veins, &exemplar.mottle],
@@ -251,7 +251,7 @@ fn micro_benchmarks() {
             .map(|c| (0..n * n).map(|i| c[(i / n % e) * e + i % n % e]).collect())
             .collect();
     });
-    let structure = leaves::structure(table.seed);
+    let structure = leaves::structure(table.seed, leaves::FULL_SIZE);
     let stage = median(|| {
         leaves::stage_texture(&structure, leaves::STAGES[2], &table.leaves);
     });
@@ -260,7 +260,7 @@ fn micro_benchmarks() {
     // The writer's downsampling of a leaf stage (512² → 256²): ours against the library's
     // resize it replaced, which gives the same bytes.
     let image = leaves::stage_texture(&structure, leaves::STAGES[2], &table.leaves);
-    let half = leaves::TEXTURE_SIZE as u32 / 2;
+    let half = leaves::FULL_SIZE as u32 / 2;
     let (mut ours, mut theirs) = (None, None);
     let (ours_cpu, theirs_cpu) = (
         median_with_cpu(|| ours = Some(florigen::resample::lanczos3_resize(&image, half, half))).1,

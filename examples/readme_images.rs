@@ -103,7 +103,7 @@ fn main() {
     std::fs::create_dir_all("textures").unwrap();
     for name in SPECIES {
         let table = florigen::species::load(Path::new(&format!("species/{name}.json"))).unwrap();
-        let structure = florigen::leaves::structure(table.seed);
+        let structure = florigen::leaves::structure(table.seed, florigen::leaves::HALF_SIZE);
         let tile = 192u32;
         let mut strip = RgbImage::new(tile * 4, tile);
         for (k, stage) in florigen::leaves::STAGES.iter().enumerate() {

@@ -17,7 +17,7 @@ fn main() {
     let table =
         florigen::species::load(&std::path::Path::new("species").join(format!("{species}.json")))
             .expect("species table");
-    let structure = florigen::leaves::structure(table.seed);
+    let structure = florigen::leaves::structure(table.seed, florigen::leaves::HALF_SIZE);
     let leaf =
         florigen::leaves::stage_texture(&structure, florigen::leaves::STAGES[2], &table.leaves);
     let petal = texture::petal(&table.flower.whorls[0].color, table.seed);

@@ -318,7 +318,14 @@ pub fn plant_scene(
         },
         || {
             let started = Instant::now();
-            let scene = scene::compose(name, table, &geometry, Vec::new(), config.materials);
+            let scene = scene::compose(
+                name,
+                table,
+                &geometry,
+                Vec::new(),
+                config.materials,
+                config.write.textures.max_size,
+            );
             (scene, started.elapsed().as_secs_f64())
         },
     );

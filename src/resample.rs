@@ -73,6 +73,24 @@ fn taps(from: u32, to: u32) -> Vec<Taps> {
         .collect()
 }
 
+/// The weights by which an image halved by [`lanczos3_resize`] takes its source texels away from
+/// the edges: output texel X is Σₖ wₖ·source[2X − [`HALVING_FIRST`] + k] (per axis), centred
+/// half-way between source texels 2X and 2X + 1.
+pub fn halving_weights() -> Vec<f32> {
+    // Any texel whose taps the border does not clip.
+    let inner = 2 * HALVING_FIRST as u32;
+    let t = taps(4 * inner, 2 * inner)
+        .into_iter()
+        .nth(inner as usize)
+        .expect("an interior texel");
+    debug_assert_eq!(t.first, 2 * inner as usize - HALVING_FIRST);
+    t.weights
+}
+
+/// How many source texels before texel 2X the halving filter reaches (its support is 3 output
+/// texels = 6 source texels either side of 2X + ½).
+pub const HALVING_FIRST: usize = 5;
+
 /// A value in [0, 255] as the library stores it: clamped, then rounded half away from zero
 /// (`f32::round`), exactly, without the libm call.
 #[inline]
@@ -173,13 +191,30 @@ mod tests {
     #[test]
     fn the_same_bytes_on_a_leaf_stage_the_build_downsamples() {
         let table = crate::species::load(std::path::Path::new("species/tulip.json")).unwrap();
-        let structure = crate::leaves::structure(table.seed);
+        let structure = crate::leaves::structure(table.seed, crate::leaves::FULL_SIZE);
         let stage =
             crate::leaves::stage_texture(&structure, crate::leaves::STAGES[3], &table.leaves);
         assert_eq!(
             lanczos3_resize(&stage, 256, 256),
             resize(&stage, 256, 256, FilterType::Lanczos3)
         );
+    }
+
+    #[test]
+    fn the_halving_weights_are_the_resizes_own() {
+        // An impulse at source texel 2X − HALVING_FIRST + k shows up in output X with weight k.
+        let w = halving_weights();
+        assert_eq!(w.len(), 12);
+        for (k, &weight) in w.iter().enumerate() {
+            let mut line = vec![0.0f32; 64];
+            line[40 - HALVING_FIRST + k] = 1.0;
+            let image = RgbImage::from_fn(64, 1, |x, _| {
+                image::Rgb([(200.0 * line[x as usize]) as u8; 3])
+            });
+            let halved = lanczos3_resize(&image, 32, 1);
+            let expected = to_byte(200.0 * weight);
+            assert_eq!(halved.get_pixel(20, 0)[0], expected, "tap {k}");
+        }
     }
 
     #[test]

@@ -188,12 +188,15 @@ fn node(placement: &Placement) -> Node {
 /// the `receptacle` (unless the table hides it), every `petal.<whorl>.<i>` and the organs
 /// (`stamen.<i>`, `pistil`, `calyx`, `seed_head`, `column`, each with its parts as children). Petals of one whorl share one mesh whose
 /// base is the bud and whose targets reach the later key shapes; leaves likewise share one.
+/// `texture_size` is the largest edge the writer stores (`texture::Encoding::max_size`): the
+/// leaf laminas are synthesised at the size they will be stored at.
 pub fn compose(
     name: &str,
     table: &SpeciesTable,
     plant: &PlantGeometry,
     clips: Vec<Clip>,
     materials: MaterialMode,
+    texture_size: u32,
 ) -> Scene {
     let mut scene = Scene {
         name: name.to_string(),
@@ -234,7 +237,7 @@ pub fn compose(
     });
     stem.mesh = Some(stem_mesh);
 
-    let leaf_nodes = scene.add_leaves(table, &plant.leaves, materials);
+    let leaf_nodes = scene.add_leaves(table, &plant.leaves, materials, texture_size);
     let parts = scene.add_flower_meshes(table, plant, materials);
     // Petals that fall one by one (or as a corolla) hang under a still node at their flower's
     // rest frame, not under the swaying flower (README, node table): at rest on the ground they
@@ -665,19 +668,22 @@ impl Scene {
         table: &SpeciesTable,
         set: &OrganSet,
         materials: MaterialMode,
+        texture_size: u32,
     ) -> Vec<usize> {
         if set.placements.is_empty() {
             // A leafless plant: no leaf meshes, textures or materials nothing would use.
             return Vec::new();
         }
-        let structure = crate::leaves::structure(table.seed);
+        // Synthesised at the size stored (at most the full one): nothing made only to be
+        // downsampled by the writer.
+        let size = crate::leaves::synthesis_size(texture_size);
+        let structure = crate::leaves::structure(table.seed, size);
         let young = &set.surfaces[0];
         let shapes = key_targets(set, &LEAF_KEYS);
         let optics = table.leaves.optics.as_ref();
         // One relief for every stage: the veins do not move as the leaf turns.
         let relief = optics.and_then(|o| {
             self.add_relief("leaf.relief", o, || {
-                let size = crate::leaves::TEXTURE_SIZE;
                 let height = crate::leaves::relief_height(&structure);
                 crate::relief::downsample(&height, size, size / NORMAL_MAP_SIZE)
             })
@@ -950,7 +956,14 @@ mod tests {
             crate::animation::bloom::clip(table),
             crate::animation::seasons::clip(table),
         ];
-        compose("tulip", table, &geometry, clips, MaterialMode::default())
+        compose(
+            "tulip",
+            table,
+            &geometry,
+            clips,
+            MaterialMode::default(),
+            crate::texture::DEFAULT_MAX_SIZE,
+        )
     }
 
     /// Each node's parent count, from the root down.

@@ -115,3 +115,44 @@ fn a_smaller_texture_size_downsamples_every_larger_image() {
         assert_eq!((image.width(), image.height()), (128, 128));
     }
 }
+
+#[test]
+fn the_laminas_are_synthesised_at_the_size_stored_and_in_full_at_512() {
+    // By default the leaf stages are made at 256², the size stored; `--texture-size 512`
+    // stores the full synthesis, the petals and stem staying at their 256².
+    let dir = tempfile::tempdir().unwrap();
+    run_ok(
+        florigen()
+            .args(["build", "tulip", "--texture-size", "512", "-o"])
+            .arg(dir.path()),
+    );
+    let full = gltf_reader::load(&dir.path().join("tulip.glb")).unwrap();
+    let table = florigen::species::load(&table_path("tulip")).unwrap();
+    let structure = florigen::leaves::structure(table.seed, florigen::leaves::FULL_SIZE);
+    let leaf = |asset: &gltf_reader::Asset, stage: &str| {
+        let name = format!("tulip.leaf.{stage}");
+        let i = asset
+            .image_names
+            .iter()
+            .position(|n| *n == name)
+            .unwrap_or_else(|| panic!("{name}"));
+        image::DynamicImage::ImageRgba8(asset.images[i].clone()).to_rgb8()
+    };
+    let spring = leaf(&full, "spring");
+    assert_eq!((spring.width(), spring.height()), (512, 512));
+    // The stored image is the full synthesis (JPEG at the default quality: close, not exact).
+    let made =
+        florigen::leaves::stage_texture(&structure, florigen::leaves::STAGES[0], &table.leaves);
+    let mean_error = spring
+        .as_raw()
+        .iter()
+        .zip(made.as_raw())
+        .map(|(&a, &b)| a.abs_diff(b) as f64)
+        .sum::<f64>()
+        / made.as_raw().len() as f64;
+    assert!(mean_error < 2.0, "mean error {mean_error:.2} of 255");
+    run_ok(florigen().args(["build", "tulip", "-o"]).arg(dir.path()));
+    let default = gltf_reader::load(&dir.path().join("tulip.glb")).unwrap();
+    let spring = leaf(&default, "spring");
+    assert_eq!((spring.width(), spring.height()), (256, 256));
+}

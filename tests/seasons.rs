@@ -8,7 +8,7 @@ use florigen::animation::seasons::{variant_name, SeasonTimes};
 use florigen::geometry::bezier::{self, Resolution};
 use florigen::geometry::{lamina, peltate, plant};
 use florigen::gltf_reader::{self, Pose};
-use florigen::leaves::{self, synthesis, venation, STAGES, TEXTURE_SIZE};
+use florigen::leaves::{self, synthesis, venation, FULL_SIZE, HALF_SIZE, STAGES};
 
 #[test]
 fn curl_factor_grows_towards_the_margins_and_more_across_than_along_for_every_species() {
@@ -144,24 +144,33 @@ fn transpose(map: &[f32], n: usize) -> Vec<f32> {
 #[test]
 fn synthesised_lamina_tiles_without_seams_keeps_the_histogram_and_does_not_repeat() {
     let exemplar = venation::grow(11);
-    let n = TEXTURE_SIZE;
-    let out = synthesis::tile_and_blend(
-        &[&exemplar.veins, &exemplar.mottle],
-        exemplar.size,
-        n,
-        leaves::SYNTHESIS_CELLS,
-        11,
-    );
-    for (c, (map, source)) in out
-        .iter()
-        .zip([&exemplar.veins, &exemplar.mottle])
-        .enumerate()
-    {
+    let e = exemplar.size;
+    // In full, and at half size from the prefiltered exemplar (as the default build makes it).
+    let halved = [
+        synthesis::prefilter_halving(&exemplar.veins, e),
+        synthesis::prefilter_halving(&exemplar.mottle, e),
+    ];
+    for (n, [veins, mottle]) in [
+        (FULL_SIZE, [&exemplar.veins, &exemplar.mottle]),
+        (HALF_SIZE, [&halved[0], &halved[1]]),
+    ] {
+        lamina_is_seamless_true_to_its_histogram_and_aperiodic(veins, mottle, e, n);
+    }
+}
+
+fn lamina_is_seamless_true_to_its_histogram_and_aperiodic(
+    veins: &[f32],
+    mottle: &[f32],
+    e: usize,
+    n: usize,
+) {
+    let out = synthesis::tile_and_blend(&[veins, mottle], e, n, leaves::SYNTHESIS_CELLS, 11);
+    for (c, (map, source)) in out.iter().zip([veins, mottle]).enumerate() {
         for (dir, m) in [("across", map.clone()), ("down", transpose(map, n))] {
             let (seam, inner) = seam_and_interior(&m, n);
             assert!(
                 seam <= 1.5 * inner + 0.01,
-                "channel {c} {dir}: seam {seam:.4} vs interior {inner:.4}"
+                "{n}², channel {c} {dir}: seam {seam:.4} vs interior {inner:.4}"
             );
         }
         // 1-Wasserstein distance between the value distributions, via 200 quantiles.
@@ -179,7 +188,7 @@ fn synthesised_lamina_tiles_without_seams_keeps_the_histogram_and_does_not_repea
             .map(|(x, y)| (x - y).abs() as f64)
             .sum::<f64>()
             / 200.0;
-        assert!(w1 < 0.03, "channel {c}: histogram moved by {w1:.4}");
+        assert!(w1 < 0.03, "{n}², channel {c}: histogram moved by {w1:.4}");
         // A plain tiling would repeat every exemplar width (n / (cells/2) texels).
         let period = n / (leaves::SYNTHESIS_CELLS / 2);
         let shifted = |dx: usize| {
@@ -189,8 +198,48 @@ fn synthesised_lamina_tiles_without_seams_keeps_the_histogram_and_does_not_repea
         };
         assert!(
             shifted(period) > 0.6 * shifted(37),
-            "channel {c} repeats with the exemplar's period"
+            "{n}², channel {c} repeats with the exemplar's period"
         );
+    }
+}
+
+/// PSNR (dB, peak 255) and the largest per-channel difference of two equal-sized images.
+fn psnr_and_largest_error(a: &image::RgbImage, b: &image::RgbImage) -> (f64, u8) {
+    let (mut sq, mut max) = (0.0f64, 0u8);
+    for (&x, &y) in a.as_raw().iter().zip(b.as_raw()) {
+        let d = x.abs_diff(y);
+        sq += (d as f64).powi(2);
+        max = max.max(d);
+    }
+    let mse = sq / a.as_raw().len() as f64;
+    (10.0 * (255.0f64.powi(2) / mse.max(1e-12)).log10(), max)
+}
+
+#[test]
+fn laminas_made_at_half_size_match_the_full_synthesis_downsampled() {
+    // The default files store 256² laminas synthesised directly from a prefiltered exemplar;
+    // they used to store the 512² synthesis halved by the writer's Lanczos-3. The two differ by
+    // less than the writer's JPEG (quality 85) itself loses on those images (38–43 dB), and by
+    // less than an eighth of the range anywhere. Measured (`examples/leaf_halving.rs`):
+    // 40.5–46.7 dB, at most 26.
+    for name in SPECIES {
+        let table = florigen::species::load(&table_path(name)).unwrap();
+        let full = leaves::structure(table.seed, FULL_SIZE);
+        let half = leaves::structure(table.seed, HALF_SIZE);
+        for stage in STAGES {
+            let old = florigen::resample::lanczos3_resize(
+                &leaves::stage_texture(&full, stage, &table.leaves),
+                HALF_SIZE as u32,
+                HALF_SIZE as u32,
+            );
+            let new = leaves::stage_texture(&half, stage, &table.leaves);
+            let (psnr, largest) = psnr_and_largest_error(&old, &new);
+            assert!(
+                psnr >= 40.0 && largest < 32,
+                "{name} {}: {psnr:.1} dB, largest error {largest}",
+                stage.name
+            );
+        }
     }
 }
 
@@ -223,7 +272,7 @@ fn mean_hue_saturation_value(img: &image::RgbImage) -> (f64, f64, f64) {
 fn stage_colours_move_from_green_through_yellow_or_red_to_brown_and_are_reproducible() {
     for name in SPECIES {
         let table = florigen::species::load(&table_path(name)).unwrap();
-        let structure = leaves::structure(table.seed);
+        let structure = leaves::structure(table.seed, HALF_SIZE);
         let hsv: Vec<_> = STAGES
             .iter()
             .map(|s| {
@@ -245,15 +294,15 @@ fn stage_colours_move_from_green_through_yellow_or_red_to_brown_and_are_reproduc
         );
     }
     let table = florigen::species::load(&table_path("lily")).unwrap();
-    let a = leaves::stage_texture(&leaves::structure(5), STAGES[2], &table.leaves);
+    let a = leaves::stage_texture(&leaves::structure(5, HALF_SIZE), STAGES[2], &table.leaves);
     assert_eq!(
         a,
-        leaves::stage_texture(&leaves::structure(5), STAGES[2], &table.leaves),
+        leaves::stage_texture(&leaves::structure(5, HALF_SIZE), STAGES[2], &table.leaves),
         "same seed, same texels"
     );
     assert_ne!(
         a,
-        leaves::stage_texture(&leaves::structure(6), STAGES[2], &table.leaves),
+        leaves::stage_texture(&leaves::structure(6, HALF_SIZE), STAGES[2], &table.leaves),
         "another seed, another leaf"
     );
 }

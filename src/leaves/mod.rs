@@ -11,8 +11,23 @@ pub mod venation;
 use crate::species::Leaves;
 use image::{Rgb, RgbImage};
 
-/// Edge length of each stage texture, pixels.
-pub const TEXTURE_SIZE: usize = 512;
+/// Edge length of the full synthesis, pixels: one exemplar texel per texel (the lamina spans
+/// `SYNTHESIS_CELLS`/2 exemplar widths).
+pub const FULL_SIZE: usize = 512;
+/// Edge length of the half-resolution synthesis, pixels: what the default files store
+/// (`texture::DEFAULT_MAX_SIZE`), made directly from a prefiltered exemplar instead of at
+/// [`FULL_SIZE`] and then downsampled.
+pub const HALF_SIZE: usize = FULL_SIZE / 2;
+
+/// The synthesis size for images stored at most `max_stored` pixels across: the full one only
+/// where it is stored whole, else half (the writer downsamples anything smaller still).
+pub fn synthesis_size(max_stored: u32) -> usize {
+    if max_stored as usize >= FULL_SIZE {
+        FULL_SIZE
+    } else {
+        HALF_SIZE
+    }
+}
 /// Lattice cells across the synthesised lamina (even, for seamless tiling).
 pub const SYNTHESIS_CELLS: usize = 8;
 
@@ -44,9 +59,11 @@ pub const STAGES: [Stage; 4] = [
     },
 ];
 
-/// The season-independent structure of a leaf texture, each map `TEXTURE_SIZE`² in [0, 1].
+/// The season-independent structure of a leaf texture, each map `size`² in [0, 1].
 #[derive(Clone, Debug)]
 pub struct LeafStructure {
+    /// Edge length of every map, pixels ([`FULL_SIZE`] or [`HALF_SIZE`]).
+    pub size: usize,
     /// Synthesised fine venation (seamless, non-repeating).
     pub fine_veins: Vec<f32>,
     /// Synthesised tissue mottle.
@@ -57,19 +74,59 @@ pub struct LeafStructure {
     pub susceptibility: Vec<f32>,
 }
 
-/// Grows the exemplar, synthesises the lamina and lays out the major veins.
-pub fn structure(seed: u64) -> LeafStructure {
+/// Grows the exemplar, synthesises the lamina and lays out the major veins, `size`² texels
+/// ([`FULL_SIZE`] or [`HALF_SIZE`]).
+///
+/// At half size the result stands in for the full one downsampled by the writer's Lanczos-3
+/// (what the files stored before): the exemplar is prefiltered by that very filter
+/// ([`synthesis::prefilter_halving`], keeping its 128² texels, so each output texel fetches the
+/// filtered value of the full-size texels it replaces); the drawn veins are smooth and sampled
+/// at the texel centres. Only the nonlinear steps (the histogram transform, the colours, sRGB)
+/// do not commute with the filter; the README gives the difference.
+pub fn structure(seed: u64, size: usize) -> LeafStructure {
+    let halved = match size {
+        FULL_SIZE => false,
+        HALF_SIZE => true,
+        _ => panic!("a leaf structure is {FULL_SIZE}² or {HALF_SIZE}², not {size}²"),
+    };
     let exemplar = venation::grow(seed);
+    let (veins, mottle) = if halved {
+        let e = exemplar.size;
+        (
+            synthesis::prefilter_halving(&exemplar.veins, e),
+            synthesis::prefilter_halving(&exemplar.mottle, e),
+        )
+    } else {
+        (exemplar.veins, exemplar.mottle)
+    };
     let mut synthesised = synthesis::tile_and_blend(
-        &[&exemplar.veins, &exemplar.mottle],
+        &[&veins, &mottle],
         exemplar.size,
-        TEXTURE_SIZE,
+        size,
         SYNTHESIS_CELLS,
         seed,
     );
     let mottle = synthesised.pop().expect("two channels");
     let fine_veins = synthesised.pop().expect("two channels");
-    let n = TEXTURE_SIZE;
+    let (major_veins, susceptibility) = major_veins_and_susceptibility(&fine_veins, size, seed);
+    LeafStructure {
+        size,
+        fine_veins,
+        mottle,
+        major_veins,
+        susceptibility,
+    }
+}
+
+/// The major veins and the ageing susceptibility over `size`² texels, point-sampled at the
+/// texel centres (at half size too: the Lanczos-3 kernel the exemplar is prefiltered with has
+/// zero second moment, so it would not widen these smooth profiles to first order).
+fn major_veins_and_susceptibility(
+    fine_veins: &[f32],
+    size: usize,
+    seed: u64,
+) -> (Vec<f32>, Vec<f32>) {
+    let n = size;
     let mut major_veins = vec![0.0; n * n];
     let mut susceptibility = vec![0.0; n * n];
     // What depends on the column alone, once per column (the same numbers as per texel).
@@ -104,12 +161,7 @@ pub fn structure(seed: u64) -> LeafStructure {
                 (0.55 * margin + 0.3 * (1.0 - veins) + 0.5 * (blotch - 0.5)).clamp(0.0, 1.0);
         }
     }
-    LeafStructure {
-        fine_veins,
-        mottle,
-        major_veins,
-        susceptibility,
-    }
+    (major_veins, susceptibility)
 }
 
 /// Linear RGB on the pigment path at progress p in [0, 3], between yellowing and reddening.
@@ -134,7 +186,7 @@ pub fn pigment_colour(p: f32, autumn_red: f32) -> [f32; 3] {
 /// The texture of one stage. Texels further along (the margin, between veins) age first: the
 /// local progress moves ahead of the stage's by up to ±0.5 while the leaf turns.
 pub fn stage_texture(structure: &LeafStructure, stage: Stage, leaves: &Leaves) -> RgbImage {
-    let n = TEXTURE_SIZE;
+    let n = structure.size;
     let red = leaves.seasons.autumn_red as f32;
     // The species' own green tints the pigment colours while the leaf is green.
     let summer = pigment_colour(1.0, red);
@@ -172,7 +224,7 @@ pub fn stage_texture(structure: &LeafStructure, stage: Stage, leaves: &Leaves) -
     })
 }
 
-/// The relief of the veins, `TEXTURE_SIZE`² in about [0, 1]: the midrib and secondary veins
+/// The relief of the veins, `structure.size`² in about [0, 1]: the midrib and secondary veins
 /// stand out most, the fine network less, as on a real blade. It reads the structure that
 /// colours every stage, so the ridges sit under the painted veins in every season.
 pub fn relief_height(structure: &LeafStructure) -> Vec<f32> {

@@ -182,9 +182,62 @@ pub fn tile_and_blend(
     out
 }
 
+/// A toroidal `size`² channel filtered as the writer's Lanczos-3 halves an image
+/// ([`crate::resample::halving_weights`]), but kept at every texel: texel j becomes what a
+/// halved image's texel would be if its two source texels were j and j + 1 (per axis). A
+/// lamina synthesised at half size from this exemplar fetches, at each of its texels, the value
+/// the full-size lamina's downsampling would average there.
+pub fn prefilter_halving(channel: &[f32], size: usize) -> Vec<f32> {
+    assert_eq!(channel.len(), size * size, "a square channel");
+    let weights = crate::resample::halving_weights();
+    let first = crate::resample::HALVING_FIRST as i64;
+    let wrap = |v: i64| crate::fastmath::wrap(v, size as i64) as usize;
+    let filter = |at: &dyn Fn(usize) -> f32, j: usize| {
+        let mut sum = 0.0;
+        for (k, w) in weights.iter().enumerate() {
+            sum += w * at(wrap(j as i64 - first + k as i64));
+        }
+        sum
+    };
+    let mut rows = vec![0.0f32; size * size];
+    for y in 0..size {
+        for x in 0..size {
+            rows[y * size + x] = filter(&|i| channel[y * size + i], x);
+        }
+    }
+    let mut out = vec![0.0f32; size * size];
+    for y in 0..size {
+        for x in 0..size {
+            out[y * size + x] = filter(&|i| rows[i * size + x], y);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_prefilter_keeps_a_constant_and_spreads_a_line_by_the_halving_weights() {
+        let size = 16;
+        let flat = prefilter_halving(&vec![0.25; size * size], size);
+        assert!(flat.iter().all(|v| (v - 0.25).abs() < 1e-6));
+        // A single bright column j0: filtered texel j holds the weight of tap j0 − j + first,
+        // largest at j0 − 1 and j0 (the two whose source pairs hold j0).
+        let j0 = 8;
+        let column: Vec<f32> = (0..size * size)
+            .map(|i| if i % size == j0 { 1.0 } else { 0.0 })
+            .collect();
+        let f = prefilter_halving(&column, size);
+        let w = crate::resample::halving_weights();
+        let first = crate::resample::HALVING_FIRST;
+        for (k, weight) in w.iter().enumerate() {
+            let j = (j0 + size + first - k) % size;
+            assert!((f[3 * size + j] - weight).abs() < 1e-6, "tap {k}");
+        }
+        assert!(f[3 * size + j0] > 0.3 && f[3 * size + j0 - 1] > 0.3);
+    }
 
     #[test]
     fn quantile_and_cdf_are_inverse() {
