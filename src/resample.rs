@@ -1,6 +1,8 @@
 //! Lanczos-3 resampling of RGB images: the same bytes as `image::imageops::resize(…,
-//! FilterType::Lanczos3)` (image 0.25), without its cost. The writer downsamples every leaf
-//! stage (512² → 256²) and that library call was 7 % of a whole build: each pixel went through
+//! FilterType::Lanczos3)` (image 0.25), without its cost. The writer downsamples any image
+//! larger than `--texture-size` (until session 10 every 512² leaf stage to 256²; the laminas
+//! are now synthesised at the size stored, from an exemplar prefiltered by this filter's
+//! [`halving_weights`]), and that library call was 7 % of a whole build: each pixel went through
 //! generic `get_pixel`/`put_pixel` with four channels (the fourth, alpha, unused for RGB), and
 //! each output value through libm's `roundf` (the baseline x86-64 target has no SSE4.1
 //! rounding instruction).

@@ -41,10 +41,10 @@ impl Default for Encoding {
     }
 }
 
-/// Default largest stored edge, pixels: the leaves' 512² laminas are stored at 256². With JPEG
-/// alone at 512 the gardenia and lily files stayed above 400 KB (the vein normal maps add
-/// 50–60 KB); at 256, seen whole or at a 640-pixel close-up of one leaf, only the finest veins
-/// soften. `--texture-size 512` keeps the full synthesis.
+/// Default largest stored edge, pixels (the leaf laminas are then synthesised at 256², not at
+/// 512²). With JPEG alone at 512 the gardenia and lily files stayed above 400 KB (the vein
+/// normal maps add 50–60 KB); at 256, seen whole or at a 640-pixel close-up of one leaf, only
+/// the finest veins soften. `--texture-size 512` keeps the full synthesis.
 pub const DEFAULT_MAX_SIZE: u32 = 256;
 /// Default JPEG quality (see [`Encoding::jpeg_quality`]).
 pub const DEFAULT_JPEG_QUALITY: u8 = 85;
