@@ -287,6 +287,49 @@ pub fn drift(link: Option<&[Rigid]>, flower: &[Rigid], attach: DVec3, reach: f64
         .fold(0.0, f64::max)
 }
 
+/// Allowance for rounding in [`Sweep::drift_bound`], m: far above the few ulps by which the
+/// drift worked out step by step may differ from the real bound it is held under.
+const DRIFT_ROUNDING_M: f64 = 1e-6;
+
+/// How far a sequence of rigid maps (a flower or link drawn at every step) moves points at
+/// most: each map moves `origin` by at most `moved` and turns by at most `turned`, so a point x
+/// by at most `moved` + `turned`·|x − origin| (|R − I| ≤ the angle of R).
+#[derive(Clone, Copy, Debug)]
+pub struct Sweep {
+    origin: DVec3,
+    moved: f64,
+    turned: f64,
+}
+
+impl Sweep {
+    pub fn of(steps: &[Rigid], origin: DVec3) -> Sweep {
+        let (moved, turned) = steps.iter().fold((0.0f64, 0.0f64), |(m, t), s| {
+            (
+                m.max((s.apply(origin) - origin).length()),
+                t.max(s.rotation.angle_between(DQuat::IDENTITY)),
+            )
+        });
+        Sweep {
+            origin,
+            moved,
+            turned,
+        }
+    }
+
+    fn moves(&self, x: DVec3) -> f64 {
+        self.moved + self.turned * (x - self.origin).length()
+    }
+
+    /// An upper bound of [`drift`] for a point within `reach` of `attach` riding on what
+    /// `link` sweeps (None: nothing that moves) relative to what `flower` sweeps: at each step
+    /// |l(x) − f(x)| ≤ |l(x) − x| + |f(x) − x|, and the angle between the two rotations is at
+    /// most the sum of their angles; plus [`DRIFT_ROUNDING_M`].
+    pub fn drift_bound(link: Option<&Sweep>, flower: &Sweep, attach: DVec3, reach: f64) -> f64 {
+        let (link_moves, link_turns) = link.map_or((0.0, 0.0), |l| (l.moves(attach), l.turned));
+        flower.moves(attach) + link_moves + (flower.turned + link_turns) * reach + DRIFT_ROUNDING_M
+    }
+}
+
 /// The map of points drawn by `link` back into the rest frame of what `flower` draws.
 fn relative(flower: &Rigid, link: &Rigid) -> Rigid {
     let back = flower.rotation.inverse();
@@ -337,9 +380,11 @@ impl LeafObstacles<'_> {
         let turned = DQuat::from_scaled_axis(turn);
         let centre = self.attach + turned * self.centre;
         // Per flower met in turn (parts come flower by flower): its map, the leaf's centre,
-        // its clusters' centres and its points there (the last two once a part is near).
+        // its clusters' centres there (once a part is near) and the points of each cluster
+        // there (once a part reaches that cluster: most of a leaf near a flower stays clear).
         let mut flower: Option<(usize, Rigid, DVec3)> = None;
         let (mut clusters, mut points): (Vec<DVec3>, Vec<DVec3>) = (Vec::new(), Vec::new());
+        let mut placed: Vec<bool> = Vec::new();
         for (p, part) in self.parts.iter().enumerate() {
             if t > part.until_s {
                 continue;
@@ -349,7 +394,7 @@ impl LeafObstacles<'_> {
                 let map = self.to_flower(k, n);
                 flower = Some((k, map, map.apply(centre)));
                 clusters.clear();
-                points.clear();
+                placed.clear();
             }
             let (_, map, leaf_centre) = flower.as_ref().expect("set above");
             let distance = self.coverage + part.proxy.coverage;
@@ -357,18 +402,26 @@ impl LeafObstacles<'_> {
             if (*leaf_centre - part.proxy.centre).length() > self.radius + reach {
                 continue;
             }
+            let at = |q: &DVec3| map.apply(self.attach + turned * *q);
             if clusters.is_empty() {
-                let at = |q: &DVec3| map.apply(self.attach + turned * *q);
                 clusters.extend(self.clusters.iter().map(|(c, _)| at(c)));
-                points.extend(self.points.iter().map(at));
+                placed.resize(clusters.len(), false);
+                points.resize(self.points.len(), DVec3::ZERO);
             }
-            let before = (n > 0).then(|| self.to_flower(k, n - 1));
+            // The flower's map a step before, once a point touches (most steps none does).
+            let mut before: Option<Option<Rigid>> = None;
             let back = map.rotation.inverse();
             for (m, (c, (_, r))) in clusters.iter().zip(&self.clusters).enumerate() {
                 if (*c - part.proxy.centre).length() > reach + r {
                     continue;
                 }
                 let run = m * CLUSTER_POINTS..((m + 1) * CLUSTER_POINTS).min(points.len());
+                if !placed[m] {
+                    for i in run.clone() {
+                        points[i] = at(&self.points[i]);
+                    }
+                    placed[m] = true;
+                }
                 for i in run {
                     let at = points[i];
                     if (at - part.proxy.centre).length() > reach || self.excluded[p].contains(&i) {
@@ -383,6 +436,8 @@ impl LeafObstacles<'_> {
                         let normal = back * d.normalize_or(DVec3::Y);
                         // The obstacle point in the link frame now and a step before.
                         let inverse = |m: &Rigid| m.rotation.inverse() * (*c - m.translation);
+                        let before = *before
+                            .get_or_insert_with(|| (n > 0).then(|| self.to_flower(k, n - 1)));
                         let speed = before
                             .map_or(0.0, |b| (inverse(map) - inverse(&b)).dot(normal) / self.dt);
                         out.push(Touch {

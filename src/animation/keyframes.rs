@@ -154,13 +154,115 @@ pub fn reduce_with_clearance_at(
     }
     // Fitted keys start each span off the path, which a motion of short irregular spans pays
     // for in the next: of the two placements the one with fewer keys is kept (the samples' on
-    // a tie, so a motion the fit does not help is written as before).
-    let at_samples = spans.greedy(false);
-    let fitted = spans.greedy(true);
-    if fitted.len() < at_samples.len() {
-        fitted
-    } else {
-        at_samples
+    // a tie, so a motion the fit does not help is written as before). The two are placed side
+    // by side, a key at a time to the one with fewer so far, and the one that can no longer
+    // win is left unfinished: the same keys as placing both to the end, for about the cost of
+    // the winner twice over instead of both.
+    let mut samples = Placement::new(&spans, false);
+    let mut fitted = Placement::new(&spans, true);
+    loop {
+        if samples.done(n) && fitted.least(n) >= samples.keys.len() {
+            return samples.finish();
+        }
+        if fitted.done(n) && samples.least(n) > fitted.keys.len() {
+            return fitted.finish();
+        }
+        let fitted_next =
+            samples.done(n) || (!fitted.done(n) && fitted.keys.len() < samples.keys.len());
+        if fitted_next {
+            fitted.step(&spans);
+        } else {
+            samples.step(&spans);
+        }
+    }
+}
+
+/// One greedy placement of keys in progress ([`Spans::next_key`] a key at a time).
+struct Placement {
+    /// With fitted span ends, or at the samples.
+    fit: bool,
+    keys: Keys,
+    /// The last key placed: its sample and value.
+    anchor: (usize, Pose),
+}
+
+impl Placement {
+    fn new<F: Fn(f64, DVec3, DQuat) -> bool>(spans: &Spans<'_, F>, fit: bool) -> Placement {
+        Placement {
+            fit,
+            keys: spans.at_samples(vec![0]),
+            anchor: (0, spans.sample(0)),
+        }
+    }
+
+    /// Whether the last sample has its key (of `n`).
+    fn done(&self, n: usize) -> bool {
+        self.anchor.0 >= n - 1
+    }
+
+    /// The fewest keys this placement can end with.
+    fn least(&self, n: usize) -> usize {
+        self.keys.len() + usize::from(!self.done(n))
+    }
+
+    fn step<F: Fn(f64, DVec3, DQuat) -> bool>(&mut self, spans: &Spans<'_, F>) {
+        let key = spans.next_key(self.anchor, self.fit);
+        self.keys.indices.push(key.0);
+        self.keys.translations.push(key.1 .0);
+        self.keys.rotations.push(key.1 .1);
+        self.anchor = key;
+    }
+
+    fn finish(mut self) -> Keys {
+        same_hemisphere(&mut self.keys.rotations);
+        self.keys
+    }
+}
+
+/// A span's interpolation with its slerp's angle worked out once: glam's `DQuat::slerp` (0.29)
+/// step for step, so bit for bit its values, without an arccosine and a sine per pose.
+struct Line {
+    /// The span's start and end times, s.
+    times: (f64, f64),
+    from: Pose,
+    to: Pose,
+    /// The end rotation in the start's hemisphere, the angle θ between them and 1/sin θ, or
+    /// None where glam interpolates linearly (nearly equal rotations).
+    arc: Option<(DQuat, f64, f64)>,
+}
+
+impl Line {
+    fn new(times: (f64, f64), from: Pose, to: Pose) -> Line {
+        // glam's slerp: the shorter arc, linear above this dot product.
+        const DOT_THRESHOLD: f64 = 1.0 - f64::EPSILON;
+        let (mut end, mut dot) = (to.1, from.1.dot(to.1));
+        if dot < 0.0 {
+            end = -end;
+            dot = -dot;
+        }
+        let arc = (dot <= DOT_THRESHOLD).then(|| {
+            let theta = dot.clamp(-1.0, 1.0).acos();
+            (end, theta, 1.0 / theta.sin())
+        });
+        Line {
+            times,
+            from,
+            to,
+            arc,
+        }
+    }
+
+    fn at(&self, t: f64) -> Pose {
+        let (ta, tb) = self.times;
+        let s = (t - ta) / (tb - ta);
+        let rotation = match self.arc {
+            None => self.from.1.slerp(self.to.1, s),
+            Some((end, theta, inverse_sin)) => {
+                let (scale1, scale2) = ((theta * (1.0 - s)).sin(), (theta * s).sin());
+                ((self.from.1 * scale1) + (end * scale2)) * inverse_sin
+            }
+        };
+        (self.from.0.lerp(self.to.0, s), rotation)
     }
 }
 
@@ -189,11 +291,6 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
 
     fn clear(&self, k: usize, error: f64) -> bool {
         self.clearance.get(k).is_some_and(|&c| error <= c)
-    }
-
-    fn pose(&self, (a, from): (usize, Pose), (b, to): (usize, Pose), t: f64) -> Pose {
-        let s = (t - self.times[a]) / (self.times[b] - self.times[a]);
-        (from.0.lerp(to.0, s), from.1.slerp(to.1, s))
     }
 
     /// The error bound of `pose` standing for sample k, if within the tolerance.
@@ -226,6 +323,7 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
     fn fits(&self, start: (usize, Pose), end: (usize, Pose)) -> bool {
         let ((a, from), (b, to)) = (start, end);
         let times = self.times;
+        let line = Line::new((times[a], times[b]), from, to);
         // Between samples k and k + 1 the interpolation moves a vertex by at most the span's
         // own motion times the fraction of the span: with the error at k, a bound half-way.
         let span = (to.0 - from.0).length() + from.1.angle_between(to.1) * self.tol.vertex_reach_m;
@@ -235,30 +333,32 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
             if (k == a && from == self.sample(a)) || (k == b && to == self.sample(b)) {
                 return Some(0.0);
             }
-            let pose = self.pose(start, end, times[k]);
+            let pose = line.at(times[k]);
             let error = self.error(k, pose)?;
             (self.clear(k, error) || (self.allowed)(times[k], pose.0, pose.1)).then_some(error)
         };
+        // From the end back: a span too long fails mostly near its end (the samples it added),
+        // so the checks that fail stop early; every check is pure, so the answer is the same.
         at_sample(b).is_some()
-            && (a..b).all(|k| {
+            && (a..b).rev().all(|k| {
                 let Some(error) = at_sample(k) else {
                     return false;
                 };
                 let mid = 0.5 * (times[k] + times[k + 1]);
                 let along = span * (mid - times[k]) / (times[b] - times[a]);
                 self.clear(k, error + along) || {
-                    let (t, r) = self.pose(start, end, mid);
+                    let (t, r) = line.at(mid);
                     (self.allowed)(mid, t, r)
                 }
             })
     }
 
-    /// Keys within the tolerance, placed greedily: from each key, gallop out (2, 4, 8 …
-    /// samples) while the span fits, then bisect between the last span that fitted and the
-    /// first that did not: O(n log n) checks rather than the O(n²) of extending one sample at
-    /// a time. Adjacent samples always make a span (ended at the sample). With `fit`, a longer
-    /// span ends at [`Spans::fitted_end`]; the last key is the last sample.
-    fn greedy(&self, fit: bool) -> Keys {
+    /// The next key after `anchor`, placed greedily: gallop out (2, 4, 8 … samples) while the
+    /// span fits, then bisect between the last span that fitted and the first that did not:
+    /// O(n log n) checks rather than the O(n²) of extending one sample at a time. Adjacent
+    /// samples always make a span (ended at the sample). With `fit`, a longer span ends at
+    /// [`Spans::fitted_end`]; the last key is the last sample.
+    fn next_key(&self, anchor: (usize, Pose), fit: bool) -> (usize, Pose) {
         let n = self.times.len();
         let end_that_fits = |start: (usize, Pose), b: usize| -> Option<Pose> {
             // Fitted ends only, but for the last key and a span of one sample (which always
@@ -271,39 +371,30 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
             };
             self.fits(start, (b, to)).then_some(to)
         };
-        let mut keys = self.at_samples(vec![0]);
-        let mut anchor = (0, self.sample(0));
-        while anchor.0 < n - 1 {
-            let a = anchor.0;
-            let mut good = (a + 1, self.sample(a + 1));
-            let mut bad = None;
-            let mut step = 2;
-            while bad.is_none() && good.0 < n - 1 {
-                let candidate = (a + step).min(n - 1);
-                match end_that_fits(anchor, candidate) {
-                    Some(to) => {
-                        good = (candidate, to);
-                        step *= 2;
-                    }
-                    None => bad = Some(candidate),
+        let a = anchor.0;
+        let mut good = (a + 1, self.sample(a + 1));
+        let mut bad = None;
+        let mut step = 2;
+        while bad.is_none() && good.0 < n - 1 {
+            let candidate = (a + step).min(n - 1);
+            match end_that_fits(anchor, candidate) {
+                Some(to) => {
+                    good = (candidate, to);
+                    step *= 2;
                 }
+                None => bad = Some(candidate),
             }
-            if let Some(mut bad) = bad {
-                while bad - good.0 > 1 {
-                    let mid = (good.0 + bad) / 2;
-                    match end_that_fits(anchor, mid) {
-                        Some(to) => good = (mid, to),
-                        None => bad = mid,
-                    }
-                }
-            }
-            keys.indices.push(good.0);
-            keys.translations.push(good.1 .0);
-            keys.rotations.push(good.1 .1);
-            anchor = good;
         }
-        same_hemisphere(&mut keys.rotations);
-        keys
+        if let Some(mut bad) = bad {
+            while bad - good.0 > 1 {
+                let mid = (good.0 + bad) / 2;
+                match end_that_fits(anchor, mid) {
+                    Some(to) => good = (mid, to),
+                    None => bad = mid,
+                }
+            }
+        }
+        good
     }
 
     /// The least-squares end of a span from `start` (its key, fixed) to sample `b`: the line
@@ -351,6 +442,83 @@ fn corner_error(bounds: (DVec3, DVec3), dt: DVec3, r: DQuat, r_k: DQuat) -> f64 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A wavering path and turn of `n` samples, 10 ms apart (a leaf's irregular flutter).
+    fn wavering(n: usize) -> (Vec<f64>, Vec<DVec3>, Vec<DQuat>) {
+        let times: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+        let path = times
+            .iter()
+            .map(|&t| DVec3::new(0.03 * (7.0 * t).sin(), 0.01 * (13.0 * t).cos(), 0.0))
+            .collect();
+        let mut rot: Vec<DQuat> = times
+            .iter()
+            .map(|&t| {
+                DQuat::from_rotation_x(0.4 * (6.0 * t).sin() + 0.1 * (17.0 * t).sin())
+                    * DQuat::from_rotation_z(0.2 * (3.0 * t).cos())
+            })
+            .collect();
+        same_hemisphere(&mut rot);
+        (times, path, rot)
+    }
+
+    #[test]
+    fn a_line_interpolates_bit_for_bit_as_glam_slerp() {
+        let (times, path, rot) = wavering(200);
+        let mut compared = 0;
+        for (a, b) in [(0, 1), (0, 199), (3, 40), (50, 51), (120, 180)] {
+            // Also the far hemisphere and equal rotations (glam's linear branch).
+            for to_r in [rot[b], -rot[b], rot[a]] {
+                let line = Line::new((times[a], times[b]), (path[a], rot[a]), (path[b], to_r));
+                for k in a..=b {
+                    for t in [times[k], times[k] + 0.005] {
+                        let s = (t - times[a]) / (times[b] - times[a]);
+                        let (lt, lr) = line.at(t);
+                        assert_eq!(lt, path[a].lerp(path[b], s));
+                        assert_eq!(lr, rot[a].slerp(to_r, s), "span {a}..{b} at {t}");
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 500, "{compared}");
+    }
+
+    #[test]
+    fn side_by_side_placement_keeps_what_placing_both_to_the_end_keeps() {
+        for n in [3, 50, 400, 1000] {
+            let (times, path, rot) = wavering(n);
+            let reach = Tolerance {
+                vertex_reach_m: 0.05,
+                ..Tolerance::default()
+            };
+            for tol in [Tolerance::default(), reach] {
+                let spans = Spans {
+                    times: &times,
+                    translations: &path,
+                    rotations: &rot,
+                    tol,
+                    clearance: &[],
+                    allowed: |_: f64, t: DVec3, _: DQuat| t.y > -0.009,
+                };
+                let full = |fit| {
+                    let mut placed = Placement::new(&spans, fit);
+                    while !placed.done(n) {
+                        placed.step(&spans);
+                    }
+                    placed.finish()
+                };
+                let (samples, fitted) = (full(false), full(true));
+                let expected = if fitted.len() < samples.len() {
+                    fitted
+                } else {
+                    samples
+                };
+                let kept =
+                    reduce_with_clearance_at(&times, &path, &rot, tol, &[], |_, t, _| t.y > -0.009);
+                assert_eq!(kept, expected, "{n} samples");
+            }
+        }
+    }
 
     #[test]
     fn straight_motion_needs_two_keys_and_a_turn_needs_more() {

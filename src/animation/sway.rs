@@ -637,6 +637,15 @@ impl Sway {
                 links.insert(j, drawn);
             }
         }
+        let flower_sweeps: Vec<Option<flutter_contact::Sweep>> = (flowers.iter().enumerate())
+            .map(|(k, f)| {
+                let origin = plant.flowers[k].frame.translation;
+                f.as_ref().map(|f| flutter_contact::Sweep::of(f, origin))
+            })
+            .collect();
+        let link_sweeps: HashMap<usize, flutter_contact::Sweep> = (links.iter())
+            .map(|(&j, l)| (j, flutter_contact::Sweep::of(l, self.rest_joint(j))))
+            .collect();
         // Thinned once per leaf size (a leaf's frame is at unit scale).
         let mut blades: HashMap<u64, flutter_contact::Proxy> = HashMap::default();
         let mut met = Vec::new();
@@ -649,6 +658,8 @@ impl Sway {
             let drawn = Drawn {
                 flowers: &flowers,
                 links: &links,
+                flower_sweeps: &flower_sweeps,
+                link_sweeps: &link_sweeps,
             };
             let Some(obstacles) = self.leaf_obstacles(i, &proxy, &parts, drawn) else {
                 continue;
@@ -673,25 +684,44 @@ impl Sway {
         parts: &'a [flutter_contact::FlowerPart],
         drawn: Drawn<'a>,
     ) -> Option<flutter_contact::LeafObstacles<'a>> {
-        let Drawn { flowers, links } = drawn;
+        let Drawn {
+            flowers,
+            links,
+            flower_sweeps,
+            link_sweeps,
+        } = drawn;
         let leaf = &self.leaves[i];
         let attach = leaf.attach;
         let link_steps = self.anchors.leaves[i].map(|j| &links[&j][..]);
-        // How far each flower moves relative to the leaf's link over the clip, at most.
-        let drift: Vec<f64> = flowers
-            .iter()
-            .map(|f| {
-                f.as_ref().map_or(0.0, |f| {
-                    flutter_contact::drift(link_steps, f, attach, leaf.plate.reach)
-                })
-            })
-            .collect();
+        let link_sweep = self.anchors.leaves[i].map(|j| &link_sweeps[&j]);
+        // How far each flower moves relative to the leaf's link over the clip, at most: worked
+        // out step by step only for a flower with a part its bound cannot settle (within reach
+        // without it, or out of reach even with it).
+        let mut drift: Vec<Option<f64>> = vec![None; flowers.len()];
         let close: Vec<&flutter_contact::FlowerPart> = parts
             .iter()
             .filter(|p| {
                 let apart = (p.proxy.centre - attach).length();
                 let within = leaf.plate.reach + p.proxy.radius + proxy.coverage;
-                apart < within + p.proxy.coverage + drift[p.flower]
+                let bare = within + p.proxy.coverage;
+                let k = p.flower;
+                let Some(sweep) = &flower_sweeps[k] else {
+                    return apart < bare;
+                };
+                let bound = flutter_contact::Sweep::drift_bound(
+                    link_sweep,
+                    sweep,
+                    attach,
+                    leaf.plate.reach,
+                );
+                apart < bare
+                    || (apart < bare + bound && {
+                        let drift = *drift[k].get_or_insert_with(|| {
+                            let f = flowers[k].as_ref().expect("a swept flower's steps");
+                            flutter_contact::drift(link_steps, f, attach, leaf.plate.reach)
+                        });
+                        apart < bare + drift
+                    })
             })
             .collect();
         if close.is_empty() {
@@ -1110,6 +1140,10 @@ fn chain_base<'a>(
 struct Drawn<'a> {
     flowers: &'a [Option<Vec<Rigid>>],
     links: &'a HashMap<usize, Vec<Rigid>>,
+    /// How far each of those moves at most (per flower about its rest origin, per link about
+    /// its rest joint).
+    flower_sweeps: &'a [Option<flutter_contact::Sweep>],
+    link_sweeps: &'a HashMap<usize, flutter_contact::Sweep>,
 }
 
 struct LeafContext<'a> {
