@@ -555,3 +555,35 @@ fn every_bundled_side_axis_stands_as_a_cantilever_of_its_own() {
         }
     }
 }
+
+#[test]
+fn every_link_drawn_every_step_is_bit_for_bit_where_the_sway_says() {
+    // `Sway::drawn_every_step` (the leaves' contacts' flowers and links, a link from the one
+    // below it step by step) against `Sway::transform` asked at each step alone: every flower
+    // and every link of the gardenia's branched, swaying plant, bit for bit.
+    use florigen::animation::sway::{Part, PoseTables, Rigid};
+    use florigen::physics::sway::SWAY_STEP_S;
+    let (_, result) = strong_breeze_fall("gardenia");
+    let sway = &result.sway;
+    let steps = sway.steps.min(1500);
+    let mut links: Vec<usize> = (0..sway.anchors.main_links).collect();
+    for side in &sway.anchors.sides {
+        links.extend(side.first..side.first + side.links());
+    }
+    let mut parts: Vec<(usize, Part)> = (0..sway.anchors.flowers.len())
+        .map(|k| (sway.anchors.flowers[k], Part::Flower(k)))
+        .collect();
+    let mut tables = PoseTables::default();
+    let mut compared = 0;
+    // Flowers and the last links first: their tables fill those below them on the way.
+    parts.extend(links.iter().rev().map(|&j| (j, Part::Link(j))));
+    for (j, part) in parts {
+        let drawn = sway.drawn_every_step(j, steps, SWAY_STEP_S, &mut tables);
+        let asked: Vec<Rigid> = (0..=steps)
+            .map(|n| sway.transform(part, n as f64 * SWAY_STEP_S))
+            .collect();
+        assert_eq!(drawn, asked, "{part:?}");
+        compared += 1;
+    }
+    assert!(compared > 10, "{compared}");
+}

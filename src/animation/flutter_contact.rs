@@ -17,7 +17,7 @@
 //! drawn rest pose (none in the bundled plants) are left out: the drawing put them there.
 
 use super::fall::PetalFall;
-use super::sway::{Part, Rigid, Sway};
+use super::sway::Rigid;
 use crate::geometry::intersect::blend;
 use crate::geometry::plant::PlantGeometry;
 use crate::physics::flutter::Touch;
@@ -70,31 +70,27 @@ pub struct Proxy {
 
 impl Proxy {
     /// Thins the vertices of `triangles` to points at least `spacing` apart (greedy, in the
-    /// triangles' order: the same points every run) and measures the coverage.
+    /// triangles' order: the same points every run) and measures the coverage. Both look only
+    /// in the cells of a grid near each point ([`Grid`]), the same answers as trying every
+    /// point (a mesh of a thousand triangles has a few hundred points).
     pub fn of(triangles: &[[DVec3; 3]], spacing: f64) -> Proxy {
-        let mut points: Vec<DVec3> = Vec::new();
+        let mut grid = Grid::new(triangles, spacing);
         for v in triangles.iter().flatten() {
-            if points.iter().all(|p| (*p - *v).length() >= spacing) {
-                points.push(*v);
+            if grid.all_near(*v, |p| (p - *v).length() >= spacing) {
+                grid.push(*v);
             }
         }
-        let nearest = |x: DVec3| {
-            points
-                .iter()
-                .map(|p| (*p - x).length_squared())
-                .fold(f64::INFINITY, f64::min)
-                .sqrt()
-        };
         let d = COVERAGE_DIVISIONS;
         let mut coverage: f64 = 0.0;
         for [a, b, c] in triangles {
             for i in 0..=d {
                 for j in 0..=d - i {
                     let (u, v) = (i as f64 / d as f64, j as f64 / d as f64);
-                    coverage = coverage.max(nearest(*a + (*b - *a) * u + (*c - *a) * v));
+                    coverage = coverage.max(grid.nearest(*a + (*b - *a) * u + (*c - *a) * v));
                 }
             }
         }
+        let points = grid.points;
         let (centre, radius) = mean_sphere(&points);
         Proxy {
             points,
@@ -102,6 +98,133 @@ impl Proxy {
             centre,
             radius,
         }
+    }
+}
+
+/// Most cells along an axis of a [`Grid`]: a cell grows past the spacing rather than the grid
+/// past this (a larger cell answers the same, more slowly).
+const GRID_CELLS_PER_AXIS: f64 = 64.0;
+
+/// Points in cubic cells at least a little larger than a spacing (so two points nearer than it
+/// lie in neighbouring cells despite the rounding of the cell index), over a box holding every
+/// point and query, in the order pushed.
+struct Grid {
+    cell: f64,
+    origin: DVec3,
+    dims: [i64; 3],
+    cells: Vec<Vec<u32>>,
+    points: Vec<DVec3>,
+}
+
+impl Grid {
+    /// A grid over the box of `within` for points `spacing` apart.
+    fn new(within: &[[DVec3; 3]], spacing: f64) -> Grid {
+        let (lo, hi) = (within.iter().flatten()).fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        );
+        let extent = if within.is_empty() {
+            0.0
+        } else {
+            (hi - lo).max_element()
+        };
+        let cell = (spacing * (1.0 + 1e-6))
+            .max(extent / GRID_CELLS_PER_AXIS)
+            .max(1e-12);
+        let origin = if within.is_empty() { DVec3::ZERO } else { lo };
+        let dims = if within.is_empty() {
+            [0; 3]
+        } else {
+            ((hi - lo) / cell).floor().to_array().map(|x| x as i64 + 1)
+        };
+        Grid {
+            cell,
+            origin,
+            dims,
+            cells: vec![Vec::new(); dims.iter().map(|&d| d as usize).product()],
+            points: Vec::new(),
+        }
+    }
+
+    /// The cell index of x (continuous: its whole part is the cell) per axis.
+    fn at(&self, x: DVec3) -> DVec3 {
+        (x - self.origin) / self.cell
+    }
+
+    fn slot(&self, c: [i64; 3]) -> Option<usize> {
+        let inside = (0..3).all(|a| (0..self.dims[a]).contains(&c[a]));
+        inside.then(|| ((c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]) as usize)
+    }
+
+    fn index(&self, x: DVec3) -> [i64; 3] {
+        self.at(x).floor().to_array().map(|x| x as i64)
+    }
+
+    fn push(&mut self, p: DVec3) {
+        let slot = self
+            .slot(self.index(p))
+            .expect("a point inside the grid's box");
+        self.cells[slot].push(self.points.len() as u32);
+        self.points.push(p);
+    }
+
+    fn cell(&self, c: [i64; 3]) -> &[u32] {
+        self.slot(c).map_or(&[], |s| &self.cells[s])
+    }
+
+    /// Whether `test` holds for every point in the cells next to x's and its own.
+    fn all_near(&self, x: DVec3, mut test: impl FnMut(DVec3) -> bool) -> bool {
+        let c = self.index(x);
+        (-1..=1).all(|i| {
+            (-1..=1).all(|j| {
+                (-1..=1).all(|k| {
+                    (self.cell([c[0] + i, c[1] + j, c[2] + k]).iter())
+                        .all(|&n| test(self.points[n as usize]))
+                })
+            })
+        })
+    }
+
+    /// The distance from x to its nearest point (infinite for none): the cells in rings of
+    /// growing Chebyshev radius r about x's, until the nearest found is nearer than any point
+    /// in the rings beyond can be (r cells plus x's least distance to its own cell's faces,
+    /// less a margin far above the rounding of the index) or every cell is seen. The least of
+    /// the same squared distances as trying every point, so the same value.
+    fn nearest(&self, x: DVec3) -> f64 {
+        if self.points.is_empty() {
+            return f64::INFINITY;
+        }
+        let at = self.at(x);
+        let c = at.floor().to_array().map(|x| x as i64);
+        let frac = at - at.floor();
+        let to_faces = frac.min(DVec3::ONE - frac).min_element();
+        let last = (0..3)
+            .map(|a| c[a].abs().max((self.dims[a] - 1 - c[a]).abs()))
+            .max()
+            .unwrap_or(0);
+        let mut best = f64::INFINITY;
+        for r in 0..=last {
+            for i in -r..=r {
+                for j in -r..=r {
+                    let edge = i.abs().max(j.abs()) == r;
+                    let ks: &mut dyn Iterator<Item = i64> = if edge {
+                        &mut (-r..=r)
+                    } else {
+                        &mut [-r, r].into_iter().take(if r == 0 { 1 } else { 2 })
+                    };
+                    for k in ks {
+                        for &n in self.cell([c[0] + i, c[1] + j, c[2] + k]) {
+                            best = best.min((self.points[n as usize] - x).length_squared());
+                        }
+                    }
+                }
+            }
+            let clear = ((r as f64 + to_faces) * (1.0 - 1e-9) - 1e-9) * self.cell;
+            if clear > 0.0 && best <= clear * clear {
+                break;
+            }
+        }
+        best.sqrt()
     }
 }
 
@@ -260,14 +383,6 @@ fn in_flower(plant: &PlantGeometry, k: usize, node: &str) -> bool {
         None => true,
         Some(_) => crate::names::flower_part(node).0 == Some(k),
     }
-}
-
-/// Where a flower or link is drawn at every step of a sway: the rigid maps of its rest
-/// points, worked out once for all the leaves that meet it.
-pub fn drawn_every_step(sway: &Sway, part: Part, steps: usize, dt: f64) -> Vec<Rigid> {
-    (0..=steps)
-        .map(|n| sway.transform(part, n as f64 * dt))
-        .collect()
 }
 
 /// The most a point within `reach` of `attach` riding on the link drawn at `link` moves, over
@@ -477,4 +592,71 @@ pub fn excluded_at_rest(
                 .collect()
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`Proxy::of`] the plain way: every point tried against every other.
+    fn proxy_by_every_point(triangles: &[[DVec3; 3]], spacing: f64) -> (Vec<DVec3>, f64) {
+        let mut points: Vec<DVec3> = Vec::new();
+        for v in triangles.iter().flatten() {
+            if points.iter().all(|p| (*p - *v).length() >= spacing) {
+                points.push(*v);
+            }
+        }
+        let nearest = |x: DVec3| {
+            (points.iter())
+                .map(|p| (*p - x).length_squared())
+                .fold(f64::INFINITY, f64::min)
+                .sqrt()
+        };
+        let d = COVERAGE_DIVISIONS;
+        let mut coverage: f64 = 0.0;
+        for [a, b, c] in triangles {
+            for i in 0..=d {
+                for j in 0..=d - i {
+                    let (u, v) = (i as f64 / d as f64, j as f64 / d as f64);
+                    coverage = coverage.max(nearest(*a + (*b - *a) * u + (*c - *a) * v));
+                }
+            }
+        }
+        (points, coverage)
+    }
+
+    #[test]
+    fn the_grid_thins_and_covers_as_trying_every_point_does() {
+        // A curled sheet (a petal-like saddle) of 40 × 25 quads, and a spacing that falls
+        // between its vertex spacings and on the cells' edges.
+        let vertex = |i: usize, j: usize| {
+            let (u, v) = (i as f64 / 40.0, j as f64 / 25.0);
+            DVec3::new(
+                0.06 * u - 0.03,
+                0.02 * (3.0 * u).sin() * v,
+                0.04 * v - 0.017 * u * u,
+            )
+        };
+        let mut triangles = Vec::new();
+        for i in 0..40 {
+            for j in 0..25 {
+                let [a, b, c, d] = [
+                    vertex(i, j),
+                    vertex(i + 1, j),
+                    vertex(i + 1, j + 1),
+                    vertex(i, j + 1),
+                ];
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            }
+        }
+        for spacing in [0.0015, 0.004, 0.0071, 0.05] {
+            let proxy = Proxy::of(&triangles, spacing);
+            let (points, coverage) = proxy_by_every_point(&triangles, spacing);
+            assert!(points.len() > 1, "{spacing}: {}", points.len());
+            assert_eq!(proxy.points, points, "{spacing}");
+            assert_eq!(proxy.coverage, coverage, "{spacing}");
+        }
+        assert_eq!(Proxy::of(&[], 0.004).coverage, 0.0);
+    }
 }

@@ -360,12 +360,15 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
     /// [`Spans::fitted_end`]; the last key is the last sample.
     fn next_key(&self, anchor: (usize, Pose), fit: bool) -> (usize, Pose) {
         let n = self.times.len();
-        let end_that_fits = |start: (usize, Pose), b: usize| -> Option<Pose> {
+        // Each sample's offset and turn from the anchor, for the fits (the same for every
+        // candidate end; worked out as far as one has reached).
+        let mut from_anchor = Vec::new();
+        let mut end_that_fits = |start: (usize, Pose), b: usize| -> Option<Pose> {
             // Fitted ends only, but for the last key and a span of one sample (which always
             // fits at the sample): trying the sample after a failed fit costs about a third
             // more checks and changed the files by −0.4 % to +0.1 % (lotus, gardenia).
             let to = if fit && b < n - 1 && b > start.0 + 1 {
-                self.fitted_end(start, b)
+                self.fitted_end(start, b, &mut from_anchor)
             } else {
                 self.sample(b)
             };
@@ -400,19 +403,28 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
     /// The least-squares end of a span from `start` (its key, fixed) to sample `b`: the line
     /// start + s·(end − start) nearest the samples inside (s the fraction of the span), and the
     /// rotation start·exp(s·ω) nearest them in the start's tangent space (where slerp from the
-    /// start is exactly that line).
-    fn fitted_end(&self, (a, (t0, r0)): (usize, Pose), b: usize) -> Pose {
+    /// start is exactly that line). `from_anchor` holds each sample's offset and turn from the
+    /// start, k = a + 1 first, as far as worked out (extended here).
+    fn fitted_end(
+        &self,
+        (a, (t0, r0)): (usize, Pose),
+        b: usize,
+        from_anchor: &mut Vec<(DVec3, DVec3)>,
+    ) -> Pose {
         let times = self.times;
         let inverse = r0.inverse();
-        let (mut along, mut turn, mut weight) = (DVec3::ZERO, DVec3::ZERO, 0.0);
-        for k in a + 1..=b {
-            let s = (times[k] - times[a]) / (times[b] - times[a]);
+        for k in a + 1 + from_anchor.len()..=b {
             let mut relative = inverse * self.rotations[k];
             if relative.w < 0.0 {
                 relative = -relative;
             }
-            along += s * (self.translations[k] - t0);
-            turn += s * relative.to_scaled_axis();
+            from_anchor.push((self.translations[k] - t0, relative.to_scaled_axis()));
+        }
+        let (mut along, mut turn, mut weight) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+        for (k, (offset, axis)) in (a + 1..=b).zip(from_anchor.iter()) {
+            let s = (times[k] - times[a]) / (times[b] - times[a]);
+            along += s * *offset;
+            turn += s * *axis;
             weight += s * s;
         }
         (

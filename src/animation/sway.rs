@@ -476,6 +476,8 @@ pub enum Part {
 struct PoseCache(Mutex<PoseMap>);
 
 /// A link pose (joint position, world rotation) by (link, clip time bits).
+/// Links' poses at every sway step, by link id ([`Sway::drawn_every_step`]).
+pub type PoseTables = HashMap<usize, Vec<(DVec3, DQuat)>>;
 type PoseMap = HashMap<(usize, u64), (DVec3, DQuat), BuildHasherDefault<PoseHasher>>;
 
 /// Poses a cache holds at most before it starts again (about 80 bytes each: a few MB).
@@ -612,13 +614,12 @@ impl Sway {
             return Ok(());
         }
         let dt = sway::SWAY_STEP_S;
+        let mut tables = PoseTables::default();
         let mut flowers: Vec<Option<Vec<Rigid>>> = vec![None; plant.flowers.len()];
         for p in &parts {
             if flowers[p.flower].is_none() {
-                let part = Part::Flower(p.flower);
-                flowers[p.flower] = Some(flutter_contact::drawn_every_step(
-                    self, part, self.steps, dt,
-                ));
+                let j = self.anchors.flowers[p.flower];
+                flowers[p.flower] = Some(self.drawn_every_step(j, self.steps, dt, &mut tables));
             }
         }
         // The leaves whose reach comes near a part at rest, and the links they ride on, drawn.
@@ -633,7 +634,7 @@ impl Sway {
         let mut links: HashMap<usize, Vec<Rigid>> = HashMap::default();
         for &i in &candidates {
             if let Some(j) = self.anchors.leaves[i].filter(|j| !links.contains_key(j)) {
-                let drawn = flutter_contact::drawn_every_step(self, Part::Link(j), self.steps, dt);
+                let drawn = self.drawn_every_step(j, self.steps, dt, &mut tables);
                 links.insert(j, drawn);
             }
         }
@@ -807,11 +808,73 @@ impl Sway {
         let Some(j) = link else {
             return own;
         };
-        let (at, rotation) = self.link_pose(j, t);
+        self.carried(j, self.link_pose(j, t), own)
+    }
+
+    /// The map `own` (about the plant's rest frame) carried by link j at the pose `(at,
+    /// rotation)` of its joint.
+    fn carried(&self, j: usize, (at, rotation): (DVec3, DQuat), own: Rigid) -> Rigid {
         Rigid {
             rotation: (rotation * own.rotation).normalize(),
             translation: rotation * (own.translation - self.rest_joint(j)) + at,
         }
+    }
+
+    /// [`Sway::transform`] of what rides on link j unturned (a flower, the link itself) at
+    /// every step n·dt, n = 0..=steps, with `tables` of links' poses at those steps.
+    pub fn drawn_every_step(
+        &self,
+        j: usize,
+        steps: usize,
+        dt: f64,
+        tables: &mut PoseTables,
+    ) -> Vec<Rigid> {
+        self.poses_every_step(j, steps, dt, tables);
+        (tables[&j].iter())
+            .map(|&pose| self.carried(j, pose, Rigid::IDENTITY))
+            .collect()
+    }
+
+    /// Link j's pose ([`Sway::link_pose`]) at every step n·dt, n = 0..=steps, into `tables`
+    /// (with those of the links below it): each from the pose of the link below at the same
+    /// step, the operations of [`compose`] in its order, so bit for bit its values with one
+    /// slerp per link and step instead of one per link below, and no pose cache.
+    fn poses_every_step(&self, j: usize, steps: usize, dt: f64, tables: &mut PoseTables) {
+        if tables.contains_key(&j) {
+            return;
+        }
+        let side = self.anchors.side_of(j);
+        let (joints, keys, i) = match side {
+            None => (&self.joints[..], &self.keys[..], j),
+            Some((s, i)) => (&self.sides[s].joints[..], &self.sides[s].keys[..], i),
+        };
+        let below: Vec<(DVec3, DQuat)> = if i > 0 {
+            self.poses_every_step(j - 1, steps, dt, tables);
+            (tables[&(j - 1)].iter())
+                .map(|&(at, rotation)| (at + rotation * (joints[i] - joints[i - 1]), rotation))
+                .collect()
+        } else {
+            match side.and_then(|(s, _)| self.anchors.sides[s].parent) {
+                Some(p) => {
+                    self.poses_every_step(p, steps, dt, tables);
+                    (tables[&p].iter())
+                        .map(|&(at, rotation)| {
+                            (at + rotation * (joints[0] - self.joints[p]), rotation)
+                        })
+                        .collect()
+                }
+                None => vec![(joints[0], DQuat::IDENTITY); steps + 1],
+            }
+        };
+        let table = (below.into_iter().enumerate())
+            .map(|(n, (at, rotation))| {
+                (
+                    at,
+                    (rotation * interpolate(&keys[i], n as f64 * dt)).normalize(),
+                )
+            })
+            .collect();
+        tables.insert(j, table);
     }
 
     /// A part's rest placement `rest` (plant frame) as drawn at clip time t ([`Sway::transform`]).
