@@ -34,7 +34,11 @@ pub const PROXY_SPACING_M: f64 = 0.004;
 /// tops of the bundled stems sway by at most a few centimetres, README "Stem sway").
 /// UNCONFIRMED as a bound for any table: a taller, softer plant may need more.
 pub const NEAR_SLACK_M: f64 = 0.1;
-/// Points of a leaf's proxy per broad-phase sphere.
+/// Allowance for rounding where a sphere about proxy points rules them out, m: far above the
+/// few ulps by which the distances worked out may differ from the true ones, so a point left
+/// out is one the exact test would have found clear.
+const PRUNING_ROUNDING_M: f64 = 1e-9;
+/// Points of a leaf's or a part's proxy per broad-phase sphere.
 pub const CLUSTER_POINTS: usize = 12;
 
 /// Spheres about runs of [`CLUSTER_POINTS`] of `points`, in order.
@@ -247,6 +251,10 @@ pub struct FlowerPart {
     pub proxy: Proxy,
     /// When it stops being an obstacle, s from the clip's start (infinite: never).
     pub until_s: f64,
+    /// The proxy's points in runs of [`CLUSTER_POINTS`] (their order), each in a sphere
+    /// (centre, radius): a leaf point farther than the contact distance from a sphere is
+    /// farther from every point in it.
+    pub clusters: Vec<(DVec3, f64)>,
 }
 
 fn local(indices: &[u32], positions: &[DVec3]) -> Vec<[DVec3; 3]> {
@@ -370,6 +378,7 @@ pub fn flower_parts(
             let until_s = release(&name).unwrap_or(flower_gone).min(flower_gone);
             Some(FlowerPart {
                 flower: k,
+                clusters: clusters(&proxy.points),
                 proxy,
                 until_s,
             })
@@ -542,7 +551,16 @@ impl LeafObstacles<'_> {
                     if (at - part.proxy.centre).length() > reach || self.excluded[p].contains(&i) {
                         continue;
                     }
-                    for c in &part.proxy.points {
+                    let near = (part.clusters.iter().enumerate())
+                        .filter(|(_, (centre, r))| {
+                            (at - *centre).length() <= distance + r + PRUNING_ROUNDING_M
+                        })
+                        .flat_map(|(q, _)| {
+                            let run = q * CLUSTER_POINTS
+                                ..((q + 1) * CLUSTER_POINTS).min(part.proxy.points.len());
+                            &part.proxy.points[run]
+                        });
+                    for c in near {
                         let d = at - *c;
                         let gap = d.length() - distance;
                         if gap >= 0.0 {

@@ -332,7 +332,11 @@ fn stigma_solid(stigma: &Stigma) -> Surface {
 fn add_pistil(organs: &mut FlowerOrgans, table: &SpeciesTable, gyn: &Gynoecium) {
     let (ovary, stigma) = (&gyn.ovary, &gyn.stigma);
     let stigma_local = stigma_solid(stigma);
-    let keys = gyn.style.shapes.keys().map(|(_, pose)| style_key(gyn, pose));
+    let keys = gyn
+        .style
+        .shapes
+        .keys()
+        .map(|(_, pose)| style_key(gyn, pose));
     let ovary_mesh = organs.mesh("ovary", &ovary.color, 0.6, vec![ovary_solid(ovary)]);
     let stigma_mesh = organs.mesh(
         "stigma",
