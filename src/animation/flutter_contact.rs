@@ -38,6 +38,14 @@ pub const NEAR_SLACK_M: f64 = 0.1;
 /// few ulps by which the distances worked out may differ from the true ones, so a point left
 /// out is one the exact test would have found clear.
 const PRUNING_ROUNDING_M: f64 = 1e-9;
+/// Steps of a leaf's flutter judged at once in the search for its first touch
+/// ([`LeafObstacles::first_touch`]): long enough that a leaf kept clear of the flowers costs
+/// one broad-phase test per window, short enough (64 ms) that the flowers and the leaf move
+/// little in it.
+pub const FIRST_TOUCH_WINDOW_STEPS: usize = 16;
+/// Allowance for rounding in a window's swept spheres, m (the angles between nearly equal
+/// rotations, worked out by an arccosine, may be off by some 10⁻⁸ rad).
+const WINDOW_ROUNDING_M: f64 = 1e-6;
 /// Points of a leaf's or a part's proxy per broad-phase sphere.
 pub const CLUSTER_POINTS: usize = 12;
 
@@ -497,6 +505,66 @@ impl LeafObstacles<'_> {
         relative(&flowers[n], &link)
     }
 
+    /// The first step n at which the leaf turned by `turns[n]` touches a part ([`touches`]
+    /// not empty), if any: windows of [`FIRST_TOUCH_WINDOW_STEPS`] that [`Self::clear_over`]
+    /// shows clear are passed over, the others tried step by step (the same step found).
+    ///
+    /// [`touches`]: Self::touches
+    pub fn first_touch(&self, turns: &[DVec3]) -> Option<usize> {
+        let mut n = 0;
+        while n < turns.len() {
+            let end = (n + FIRST_TOUCH_WINDOW_STEPS).min(turns.len());
+            if !self.clear_over(n, &turns[n..end]) {
+                if let Some(m) = (n..end).find(|&m| !self.touches(m, turns[m]).is_empty()) {
+                    return Some(m);
+                }
+            }
+            n = end;
+        }
+        None
+    }
+
+    /// Whether no step from `start` on, the leaf turned by `turns` (one per step), can touch a
+    /// part: each cluster of the leaf's points, where it is at the first step, is farther from
+    /// every part still there than the cluster test of [`Self::touches`] lets through, by more
+    /// than the most it can move over the steps. A point at offset q from the attachment, drawn
+    /// at M(attach + R·q) (M the map into the flower's frame, R the leaf's turn), moves from
+    /// the first step by at most |M(attach) − M₀(attach)| + (∠(M, M₀) + ∠(R, R₀))·|q|.
+    fn clear_over(&self, start: usize, turns: &[DVec3]) -> bool {
+        let t = start as f64 * self.dt;
+        let rotations: Vec<DQuat> = turns.iter().map(|&v| DQuat::from_scaled_axis(v)).collect();
+        let leaf_turn = (rotations.iter())
+            .map(|r| r.angle_between(rotations[0]))
+            .fold(0.0, f64::max);
+        let mut flower: Option<(usize, Vec<(DVec3, f64)>)> = None;
+        for part in self.parts.iter().filter(|p| t <= p.until_s) {
+            let k = part.flower;
+            if flower.as_ref().is_none_or(|f| f.0 != k) {
+                let first = self.to_flower(k, start);
+                let (mut moved, mut turned) = (0.0f64, 0.0f64);
+                for n in start..start + turns.len() {
+                    let map = self.to_flower(k, n);
+                    moved = moved.max((map.apply(self.attach) - first.apply(self.attach)).length());
+                    turned = turned.max(map.rotation.angle_between(first.rotation));
+                }
+                let swept = (self.clusters.iter())
+                    .map(|(c, r)| {
+                        let at = first.apply(self.attach + rotations[0] * *c);
+                        let motion = moved + (turned + leaf_turn) * (c.length() + r);
+                        (at, r + motion + WINDOW_ROUNDING_M)
+                    })
+                    .collect();
+                flower = Some((k, swept));
+            }
+            let (_, swept) = flower.as_ref().expect("set above");
+            let reach = part.proxy.radius + self.coverage + part.proxy.coverage;
+            if (swept.iter()).any(|(at, r)| (*at - part.proxy.centre).length() <= reach + r) {
+                return false;
+            }
+        }
+        true
+    }
+
     /// Where the leaf turned by `turn` at step n lies inside a part's proxy.
     pub fn touches(&self, n: usize, turn: DVec3) -> Vec<Touch> {
         let t = n as f64 * self.dt;
@@ -641,6 +709,83 @@ mod tests {
             }
         }
         (points, coverage)
+    }
+
+    /// A flat square sheet of side `side` m in the plane through `centre` normal to z, as
+    /// triangles.
+    fn sheet(centre: DVec3, side: f64) -> Vec<[DVec3; 3]> {
+        let at = |i: usize, j: usize| {
+            centre + DVec3::new(i as f64 / 8.0 - 0.5, j as f64 / 8.0 - 0.5, 0.0) * side
+        };
+        (0..8)
+            .flat_map(|i| (0..8).map(move |j| (i, j)))
+            .flat_map(|(i, j)| {
+                [
+                    [at(i, j), at(i + 1, j), at(i + 1, j + 1)],
+                    [at(i, j), at(i + 1, j + 1), at(i, j + 1)],
+                ]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_first_touch_is_the_one_the_step_by_step_search_finds() {
+        // A 6 cm leaf hinged at the origin, pitching up and down, under a 4 cm petal held
+        // above it on a flower that sways and turns a little: for swings that never reach the
+        // petal, reach it late and reach it at once, the windows find the very step that
+        // trying every step finds.
+        let dt = 0.004;
+        let steps = 600;
+        let flower: Vec<Rigid> = (0..=steps)
+            .map(|n| {
+                let t = n as f64 * dt;
+                Rigid {
+                    rotation: DQuat::from_rotation_y(0.05 * (3.0 * t).sin()),
+                    translation: DVec3::new(0.01 * (2.0 * t).sin(), 0.0, 0.002 * t),
+                }
+            })
+            .collect();
+        let flowers = vec![Some(flower)];
+        let petal = Proxy::of(&sheet(DVec3::new(0.03, 0.0, 0.03), 0.04), 0.004);
+        let part = FlowerPart {
+            flower: 0,
+            clusters: clusters(&petal.points),
+            proxy: petal,
+            until_s: 2.0,
+        };
+        let leaf = Proxy::of(&sheet(DVec3::new(0.03, 0.0, 0.0), 0.06), 0.004);
+        let attach = DVec3::ZERO;
+        let points: Vec<DVec3> = leaf.points.iter().map(|p| *p - attach).collect();
+        let parts = vec![&part];
+        let obstacles = LeafObstacles {
+            link: None,
+            flowers: &flowers,
+            attach,
+            excluded: excluded_at_rest(attach, &points, leaf.coverage, &parts),
+            coverage: leaf.coverage,
+            centre: leaf.centre - attach,
+            radius: leaf.radius,
+            clusters: clusters(&points),
+            points,
+            parts,
+            dt,
+        };
+        let mut found = Vec::new();
+        for amplitude in [0.05, 0.3, 0.5, 0.7, 1.2] {
+            let turns: Vec<DVec3> = (0..steps)
+                .map(|n| DVec3::new(0.0, -amplitude * (n as f64 * dt * 2.5).sin(), 0.0))
+                .collect();
+            let every_step = (0..steps).find(|&n| !obstacles.touches(n, turns[n]).is_empty());
+            assert_eq!(obstacles.first_touch(&turns), every_step, "{amplitude}");
+            found.push(every_step);
+        }
+        // Some swings touch and some do not, and not all at the same step.
+        assert!(found.contains(&None), "{found:?}");
+        let touched: Vec<usize> = found.iter().flatten().copied().collect();
+        assert!(
+            touched.len() >= 2 && touched[0] != touched[touched.len() - 1],
+            "{found:?}"
+        );
     }
 
     #[test]

@@ -756,8 +756,7 @@ impl Sway {
     ) -> Result<Option<LeafSway>, PlantSwayError> {
         let leaf = &self.leaves[i];
         let earlier = &leaf.record;
-        let found =
-            (0..earlier.turn.len()).find(|&n| !obstacles.touches(n, earlier.turn[n]).is_empty());
+        let found = obstacles.first_touch(&earlier.turn);
         let Some(first) = found else {
             return Ok(None);
         };
