@@ -476,6 +476,8 @@ pub enum Part {
 struct PoseCache(Mutex<PoseMap>);
 
 /// A link pose (joint position, world rotation) by (link, clip time bits).
+/// Links' poses at every sway step, by link id ([`Sway::drawn_every_step`]).
+pub type PoseTables = HashMap<usize, Vec<(DVec3, DQuat)>>;
 type PoseMap = HashMap<(usize, u64), (DVec3, DQuat), BuildHasherDefault<PoseHasher>>;
 
 /// Poses a cache holds at most before it starts again (about 80 bytes each: a few MB).
@@ -612,13 +614,12 @@ impl Sway {
             return Ok(());
         }
         let dt = sway::SWAY_STEP_S;
+        let mut tables = PoseTables::default();
         let mut flowers: Vec<Option<Vec<Rigid>>> = vec![None; plant.flowers.len()];
         for p in &parts {
             if flowers[p.flower].is_none() {
-                let part = Part::Flower(p.flower);
-                flowers[p.flower] = Some(flutter_contact::drawn_every_step(
-                    self, part, self.steps, dt,
-                ));
+                let j = self.anchors.flowers[p.flower];
+                flowers[p.flower] = Some(self.drawn_every_step(j, self.steps, dt, &mut tables));
             }
         }
         // The leaves whose reach comes near a part at rest, and the links they ride on, drawn.
@@ -633,10 +634,19 @@ impl Sway {
         let mut links: HashMap<usize, Vec<Rigid>> = HashMap::default();
         for &i in &candidates {
             if let Some(j) = self.anchors.leaves[i].filter(|j| !links.contains_key(j)) {
-                let drawn = flutter_contact::drawn_every_step(self, Part::Link(j), self.steps, dt);
+                let drawn = self.drawn_every_step(j, self.steps, dt, &mut tables);
                 links.insert(j, drawn);
             }
         }
+        let flower_sweeps: Vec<Option<flutter_contact::Sweep>> = (flowers.iter().enumerate())
+            .map(|(k, f)| {
+                let origin = plant.flowers[k].frame.translation;
+                f.as_ref().map(|f| flutter_contact::Sweep::of(f, origin))
+            })
+            .collect();
+        let link_sweeps: HashMap<usize, flutter_contact::Sweep> = (links.iter())
+            .map(|(&j, l)| (j, flutter_contact::Sweep::of(l, self.rest_joint(j))))
+            .collect();
         // Thinned once per leaf size (a leaf's frame is at unit scale).
         let mut blades: HashMap<u64, flutter_contact::Proxy> = HashMap::default();
         let mut met = Vec::new();
@@ -649,6 +659,8 @@ impl Sway {
             let drawn = Drawn {
                 flowers: &flowers,
                 links: &links,
+                flower_sweeps: &flower_sweeps,
+                link_sweeps: &link_sweeps,
             };
             let Some(obstacles) = self.leaf_obstacles(i, &proxy, &parts, drawn) else {
                 continue;
@@ -673,25 +685,44 @@ impl Sway {
         parts: &'a [flutter_contact::FlowerPart],
         drawn: Drawn<'a>,
     ) -> Option<flutter_contact::LeafObstacles<'a>> {
-        let Drawn { flowers, links } = drawn;
+        let Drawn {
+            flowers,
+            links,
+            flower_sweeps,
+            link_sweeps,
+        } = drawn;
         let leaf = &self.leaves[i];
         let attach = leaf.attach;
         let link_steps = self.anchors.leaves[i].map(|j| &links[&j][..]);
-        // How far each flower moves relative to the leaf's link over the clip, at most.
-        let drift: Vec<f64> = flowers
-            .iter()
-            .map(|f| {
-                f.as_ref().map_or(0.0, |f| {
-                    flutter_contact::drift(link_steps, f, attach, leaf.plate.reach)
-                })
-            })
-            .collect();
+        let link_sweep = self.anchors.leaves[i].map(|j| &link_sweeps[&j]);
+        // How far each flower moves relative to the leaf's link over the clip, at most: worked
+        // out step by step only for a flower with a part its bound cannot settle (within reach
+        // without it, or out of reach even with it).
+        let mut drift: Vec<Option<f64>> = vec![None; flowers.len()];
         let close: Vec<&flutter_contact::FlowerPart> = parts
             .iter()
             .filter(|p| {
                 let apart = (p.proxy.centre - attach).length();
                 let within = leaf.plate.reach + p.proxy.radius + proxy.coverage;
-                apart < within + p.proxy.coverage + drift[p.flower]
+                let bare = within + p.proxy.coverage;
+                let k = p.flower;
+                let Some(sweep) = &flower_sweeps[k] else {
+                    return apart < bare;
+                };
+                let bound = flutter_contact::Sweep::drift_bound(
+                    link_sweep,
+                    sweep,
+                    attach,
+                    leaf.plate.reach,
+                );
+                apart < bare
+                    || (apart < bare + bound && {
+                        let drift = *drift[k].get_or_insert_with(|| {
+                            let f = flowers[k].as_ref().expect("a swept flower's steps");
+                            flutter_contact::drift(link_steps, f, attach, leaf.plate.reach)
+                        });
+                        apart < bare + drift
+                    })
             })
             .collect();
         if close.is_empty() {
@@ -725,8 +756,7 @@ impl Sway {
     ) -> Result<Option<LeafSway>, PlantSwayError> {
         let leaf = &self.leaves[i];
         let earlier = &leaf.record;
-        let found =
-            (0..earlier.turn.len()).find(|&n| !obstacles.touches(n, earlier.turn[n]).is_empty());
+        let found = obstacles.first_touch(&earlier.turn);
         let Some(first) = found else {
             return Ok(None);
         };
@@ -777,11 +807,73 @@ impl Sway {
         let Some(j) = link else {
             return own;
         };
-        let (at, rotation) = self.link_pose(j, t);
+        self.carried(j, self.link_pose(j, t), own)
+    }
+
+    /// The map `own` (about the plant's rest frame) carried by link j at the pose `(at,
+    /// rotation)` of its joint.
+    fn carried(&self, j: usize, (at, rotation): (DVec3, DQuat), own: Rigid) -> Rigid {
         Rigid {
             rotation: (rotation * own.rotation).normalize(),
             translation: rotation * (own.translation - self.rest_joint(j)) + at,
         }
+    }
+
+    /// [`Sway::transform`] of what rides on link j unturned (a flower, the link itself) at
+    /// every step n·dt, n = 0..=steps, with `tables` of links' poses at those steps.
+    pub fn drawn_every_step(
+        &self,
+        j: usize,
+        steps: usize,
+        dt: f64,
+        tables: &mut PoseTables,
+    ) -> Vec<Rigid> {
+        self.poses_every_step(j, steps, dt, tables);
+        (tables[&j].iter())
+            .map(|&pose| self.carried(j, pose, Rigid::IDENTITY))
+            .collect()
+    }
+
+    /// Link j's pose ([`Sway::link_pose`]) at every step n·dt, n = 0..=steps, into `tables`
+    /// (with those of the links below it): each from the pose of the link below at the same
+    /// step, the operations of [`compose`] in its order, so bit for bit its values with one
+    /// slerp per link and step instead of one per link below, and no pose cache.
+    fn poses_every_step(&self, j: usize, steps: usize, dt: f64, tables: &mut PoseTables) {
+        if tables.contains_key(&j) {
+            return;
+        }
+        let side = self.anchors.side_of(j);
+        let (joints, keys, i) = match side {
+            None => (&self.joints[..], &self.keys[..], j),
+            Some((s, i)) => (&self.sides[s].joints[..], &self.sides[s].keys[..], i),
+        };
+        let below: Vec<(DVec3, DQuat)> = if i > 0 {
+            self.poses_every_step(j - 1, steps, dt, tables);
+            (tables[&(j - 1)].iter())
+                .map(|&(at, rotation)| (at + rotation * (joints[i] - joints[i - 1]), rotation))
+                .collect()
+        } else {
+            match side.and_then(|(s, _)| self.anchors.sides[s].parent) {
+                Some(p) => {
+                    self.poses_every_step(p, steps, dt, tables);
+                    (tables[&p].iter())
+                        .map(|&(at, rotation)| {
+                            (at + rotation * (joints[0] - self.joints[p]), rotation)
+                        })
+                        .collect()
+                }
+                None => vec![(joints[0], DQuat::IDENTITY); steps + 1],
+            }
+        };
+        let table = (below.into_iter().enumerate())
+            .map(|(n, (at, rotation))| {
+                (
+                    at,
+                    (rotation * interpolate(&keys[i], n as f64 * dt)).normalize(),
+                )
+            })
+            .collect();
+        tables.insert(j, table);
     }
 
     /// A part's rest placement `rest` (plant frame) as drawn at clip time t ([`Sway::transform`]).
@@ -1110,6 +1202,10 @@ fn chain_base<'a>(
 struct Drawn<'a> {
     flowers: &'a [Option<Vec<Rigid>>],
     links: &'a HashMap<usize, Vec<Rigid>>,
+    /// How far each of those moves at most (per flower about its rest origin, per link about
+    /// its rest joint).
+    flower_sweeps: &'a [Option<flutter_contact::Sweep>],
+    link_sweeps: &'a HashMap<usize, flutter_contact::Sweep>,
 }
 
 struct LeafContext<'a> {
