@@ -52,8 +52,13 @@ pub struct BuildConfig {
     pub materials: MaterialMode,
     /// Threads building species and winds at once (default: the available parallelism).
     pub jobs: usize,
-    /// How the files are written: texture encoding and size, compression.
+    /// How the files are written: texture encoding and size, compression. A table's
+    /// `texture_size` replaces `write.textures.max_size` for its plant unless `texture_size`
+    /// below is given.
     pub write: crate::gltf_writer::WriteOptions,
+    /// Largest stored texture edge for every plant, overriding the tables' `texture_size`
+    /// (`--texture-size`); None: each table's, else `write.textures.max_size`.
+    pub texture_size: Option<u32>,
     /// Individuals drawn from the tables' ranges instead of each table's typical plant
     /// (`--variants`, `--seed`); None = one typical plant per species, `<name>.glb`.
     pub population: Option<Population>,
@@ -77,6 +82,17 @@ pub fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+impl BuildConfig {
+    /// This config for one plant: its textures at the size the command line gives, else at its
+    /// table's `texture_size`, else at `write.textures.max_size`.
+    pub fn for_table(&self, table: &SpeciesTable) -> BuildConfig {
+        let mut config = self.clone();
+        let size = self.texture_size.or(table.texture_size);
+        config.write.textures.max_size = size.unwrap_or(self.write.textures.max_size);
+        config
+    }
+}
+
 impl Default for BuildConfig {
     fn default() -> Self {
         BuildConfig {
@@ -89,6 +105,7 @@ impl Default for BuildConfig {
             materials: MaterialMode::default(),
             jobs: default_jobs(),
             write: Default::default(),
+            texture_size: None,
             population: None,
             layout: crate::layout::Layout::default(),
         }
@@ -443,6 +460,7 @@ fn build_one_unguarded(source: &TableSource, config: &BuildConfig) -> Result<Bui
     let table_path = source.label();
     let table_path = table_path.as_path();
     let table = source.load()?;
+    let config = &config.for_table(&table);
     check_resolution(table_path, config.resolution)?;
     let output = config.out_dir.join(format!("{stem}.glb"));
     // Before the simulation: a folder in the way of the file, or no right to write there.

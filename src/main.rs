@@ -145,9 +145,12 @@ struct BuildArgs {
     #[arg(short = 'j', long, value_parser = clap::value_parser!(u16).range(1..=256))]
     jobs: Option<u16>,
     /// Largest edge of the stored textures, pixels (larger ones are downsampled; the
-    /// leaves are synthesised at 512, petals and stem at 256).
-    #[arg(long, default_value_t = florigen::texture::DEFAULT_MAX_SIZE, value_parser = clap::value_parser!(u32).range(8..=4096))]
-    texture_size: u32,
+    /// leaves are synthesised at this size up to 512, petals and stem at 256). Default: each
+    /// table's `texture_size`, else 256.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(
+        *florigen::texture::TEXTURE_SIZES.start() as i64..=*florigen::texture::TEXTURE_SIZES.end() as i64
+    ))]
+    texture_size: Option<u32>,
     /// Smaller files for clients that read EXT_meshopt_compression and EXT_texture_webp
     /// (declared required): meshopt-compressed geometry and animation, lossy WebP
     /// textures. Motion stays within 0.1 mm of the default file.
@@ -168,10 +171,7 @@ struct BuildArgs {
 impl BuildArgs {
     /// The library's build config for these arguments.
     fn config(self) -> BuildConfig {
-        let textures = florigen::texture::Encoding {
-            max_size: self.texture_size,
-            ..Default::default()
-        };
+        let textures = florigen::texture::Encoding::default();
         BuildConfig {
             inputs: self.species,
             species_dir: self.species_dir,
@@ -195,6 +195,7 @@ impl BuildArgs {
                     compress: false,
                 }
             },
+            texture_size: self.texture_size,
             population: (self.variants.is_some() || self.seed.is_some()).then(|| {
                 build::Population {
                     first_seed: self.seed.unwrap_or(0),

@@ -46,6 +46,9 @@ impl Default for Encoding {
 /// normal maps add 50–60 KB); at 256, seen whole or at a 640-pixel close-up of one leaf, only
 /// the finest veins soften. `--texture-size 512` keeps the full synthesis.
 pub const DEFAULT_MAX_SIZE: u32 = 256;
+/// The range of a stored texture's largest edge, pixels (`--texture-size`, a table's
+/// `texture_size`).
+pub const TEXTURE_SIZES: std::ops::RangeInclusive<u32> = 8..=4096;
 /// Default JPEG quality (see [`Encoding::jpeg_quality`]).
 pub const DEFAULT_JPEG_QUALITY: u8 = 85;
 /// Default WebP quality of `--compress` (see the README's "Build time" section for the look).
@@ -123,22 +126,56 @@ pub fn petal(colour: &PetalColour, seed: u64) -> RgbImage {
     let vein = rgb(&colour.vein.rgb());
     let spots = colour.spots.as_ref().map(|s| rgb(&s.rgb()));
     let spot_centres = spot_layout(seed, 28);
-    RgbImage::from_fn(SIZE, SIZE, |x, y| {
-        let s = (x as f32 + 0.5) / SIZE as f32;
+    let across = vein_across(SIZE as usize);
+    let noise = Fbm::new(seed, 8);
+    let mut image = RgbImage::new(SIZE, SIZE);
+    let mut near = Vec::with_capacity(spot_centres.len());
+    for (y, row) in image.rows_mut().enumerate() {
         let along = 1.0 - (y as f32 + 0.5) / SIZE as f32; // 0 at the base, 1 at the tip
-        let mut c = mix(base, tip, smoothstep(0.0, 0.5, along));
-        c = mix(c, vein, 0.45 * petal_vein(s, along));
-        if let Some(spot) = spots {
-            for &(sx, sy, r) in &spot_centres {
-                let (dx, dy) = (s - sx, along - sy * 0.5);
-                if dx * dx + dy * dy < r * r {
-                    c = mix(c, spot, 0.85);
+        let gradient = mix(base, tip, smoothstep(0.0, 0.5, along));
+        let fade = vein_fade(along);
+        // Only a spot this row passes through can colour a texel of it (in their order: the
+        // same mixes as testing every spot).
+        near.clear();
+        near.extend(
+            spot_centres
+                .iter()
+                .filter(|&&(_, sy, r)| (along - sy * 0.5) * (along - sy * 0.5) < r * r),
+        );
+        for (x, (texel, &vein_x)) in row.zip(&across).enumerate() {
+            let s = (x as f32 + 0.5) / SIZE as f32;
+            let mut c = mix(gradient, vein, 0.45 * (vein_x * fade));
+            if let Some(spot) = spots {
+                for &&(sx, sy, r) in &near {
+                    let (dx, dy) = (s - sx, along - sy * 0.5);
+                    if dx * dx + dy * dy < r * r {
+                        c = mix(c, spot, 0.85);
+                    }
                 }
             }
+            let n = noise.at(s * 8.0, along * 8.0);
+            *texel = shade(c, 1.0 + 0.08 * (n - 0.5));
         }
-        let n = fbm(s * 8.0, along * 8.0, seed, 8);
-        shade(c, 1.0 + 0.08 * (n - 0.5))
-    })
+    }
+    image
+}
+
+/// Veins fanned across the blade: [`petal_vein`]'s profile across, per column of a
+/// `size`-wide image (it depends on s alone).
+fn vein_across(size: usize) -> Vec<f32> {
+    (0..size)
+        .map(|x| {
+            let s = (x as f32 + 0.5) / size as f32;
+            let veins = 15.0;
+            let d = ((s * veins).fract() - 0.5).abs() / veins;
+            (-(d / 0.006).powi(2)).exp()
+        })
+        .collect()
+}
+
+/// [`petal_vein`]'s fading towards the tip (it depends on `along` alone).
+fn vein_fade(along: f32) -> f32 {
+    1.0 - 0.7 * along
 }
 
 /// Veins fanning from a petal's base to its tip: 15 across, each a Gaussian ridge that fades
@@ -148,19 +185,18 @@ pub fn petal(colour: &PetalColour, seed: u64) -> RgbImage {
 pub fn petal_vein(s: f32, along: f32) -> f32 {
     let veins = 15.0;
     let d = ((s * veins).fract() - 0.5).abs() / veins;
-    (-(d / 0.006).powi(2)).exp() * (1.0 - 0.7 * along)
+    (-(d / 0.006).powi(2)).exp() * vein_fade(along)
 }
 
 /// The petal's vein field sampled on a `size`² grid in the petal texture's layout (row 0 at the
 /// tip), the height signal of its normal map.
 pub fn petal_vein_height(size: usize) -> Vec<f32> {
+    // [`petal_vein`] per texel, its two factors once per column and per row.
+    let across = vein_across(size);
     let mut height = Vec::with_capacity(size * size);
     for y in 0..size {
-        for x in 0..size {
-            let s = (x as f32 + 0.5) / size as f32;
-            let along = 1.0 - (y as f32 + 0.5) / size as f32;
-            height.push(petal_vein(s, along));
-        }
+        let fade = vein_fade(1.0 - (y as f32 + 0.5) / size as f32);
+        height.extend(across.iter().map(|v| v * fade));
     }
     height
 }
@@ -168,13 +204,21 @@ pub fn petal_vein_height(size: usize) -> Vec<f32> {
 /// Stem texture: fine lengthwise striations; tiles in both directions (the stem repeats it).
 pub fn stem(colour: [u8; 3], seed: u64) -> RgbImage {
     let c = rgb(&Some(colour));
-    RgbImage::from_fn(SIZE, SIZE, |x, y| {
-        let s = x as f32 / SIZE as f32;
+    // The stripes depend on the column alone: once per column.
+    let stripes: Vec<f32> = (0..SIZE)
+        .map(|x| 0.5 + 0.5 * (x as f32 / SIZE as f32 * std::f32::consts::TAU * 24.0).sin())
+        .collect();
+    let noise = Fbm::new(seed, 8);
+    let mut image = RgbImage::new(SIZE, SIZE);
+    for (y, row) in image.rows_mut().enumerate() {
         let t = y as f32 / SIZE as f32;
-        let stripes = 0.5 + 0.5 * (s * std::f32::consts::TAU * 24.0).sin();
-        let n = fbm(s * 8.0, t * 8.0, seed, 8);
-        shade(c, 0.92 + 0.1 * stripes * 0.5 + 0.12 * (n - 0.5))
-    })
+        for (x, (texel, stripes)) in row.zip(&stripes).enumerate() {
+            let s = x as f32 / SIZE as f32;
+            let n = noise.at(s * 8.0, t * 8.0);
+            *texel = shade(c, 0.92 + 0.1 * stripes * 0.5 + 0.12 * (n - 0.5));
+        }
+    }
+    image
 }
 
 fn rgb(c: &Option<[u8; 3]>) -> [f32; 3] {
@@ -191,7 +235,9 @@ fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
 }
 
 fn shade(c: [f32; 3], k: f32) -> Rgb<u8> {
-    Rgb(c.map(|v| crate::fastmath::round_f32(v * k).clamp(0.0, 255.0) as u8))
+    // Per channel, written out rather than `c.map`, which the compiler left as a call per texel.
+    let byte = |v: f32| crate::fastmath::round_f32(v * k).clamp(0.0, 255.0) as u8;
+    Rgb([byte(c[0]), byte(c[1]), byte(c[2])])
 }
 
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
@@ -227,7 +273,9 @@ fn lattice(x: i64, y: i64, seed: u64) -> f32 {
 
 use crate::fastmath::floor_f32 as floor;
 
-/// Value noise with period `period` lattice cells in both directions, in [0, 1).
+/// Value noise with period `period` lattice cells in both directions, in [0, 1): the reference
+/// [`Fbm`] is tested against.
+#[cfg(test)]
 fn value_noise(x: f32, y: f32, seed: u64, period: i64) -> f32 {
     let (x0, y0) = (floor(x), floor(y));
     let (fx, fy) = (x - x0, y - y0);
@@ -248,7 +296,57 @@ fn value_noise(x: f32, y: f32, seed: u64, period: i64) -> f32 {
     top + (bottom - top) * sy
 }
 
+/// [`fbm`] with its lattice values hashed once: a table per octave over its period, read
+/// where `value_noise` would hash (the same values, interpolated the same way).
+struct Fbm {
+    /// Per octave: its period and the lattice values, row-major (`j * period + i`).
+    octaves: Vec<(i64, Vec<f32>)>,
+}
+
+impl Fbm {
+    fn new(seed: u64, period: i64) -> Fbm {
+        let octaves = (0..FBM_OCTAVES)
+            .map(|octave| {
+                let p = period << octave;
+                let values = (0..p * p)
+                    .map(|k| lattice(k % p, k / p, seed + octave))
+                    .collect();
+                (p, values)
+            })
+            .collect();
+        Fbm { octaves }
+    }
+
+    fn at(&self, x: f32, y: f32) -> f32 {
+        let mut sum = 0.0;
+        let mut amplitude = 0.5;
+        let mut scale = 1.0;
+        for (period, values) in &self.octaves {
+            let (x, y) = (x * scale, y * scale);
+            let (x0, y0) = (floor(x), floor(y));
+            let (fx, fy) = (x - x0, y - y0);
+            let (ix, iy) = (x0 as i64, y0 as i64);
+            let wrap = crate::fastmath::wrap;
+            let (i0, i1) = (wrap(ix, *period), wrap(ix + 1, *period));
+            let (j0, j1) = (wrap(iy, *period), wrap(iy + 1, *period));
+            let at = |i: i64, j: i64| values[(j * period + i) as usize];
+            let [c00, c10, c01, c11] = [at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1)];
+            let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
+            let top = c00 + (c10 - c00) * sx;
+            let bottom = c01 + (c11 - c01) * sx;
+            sum += amplitude * (top + (bottom - top) * sy);
+            amplitude *= 0.5;
+            scale *= 2.0;
+        }
+        sum / 0.875
+    }
+}
+
+/// Octaves of [`fbm`].
+const FBM_OCTAVES: u64 = 3;
+
 /// Three octaves of periodic value noise, in [0, 1).
+#[cfg(test)]
 fn fbm(x: f32, y: f32, seed: u64, period: i64) -> f32 {
     let mut sum = 0.0;
     let mut amplitude = 0.5;
@@ -265,6 +363,23 @@ fn fbm(x: f32, y: f32, seed: u64, period: i64) -> f32 {
 mod tests {
     use super::*;
     use crate::species::Colour;
+
+    #[test]
+    fn the_tabled_noise_is_fbm_bit_for_bit() {
+        let noise = Fbm::new(7, 8);
+        for k in 0..20_000u32 {
+            // Across two periods, negative coordinates and every lattice edge.
+            let (x, y) = (
+                (k % 200) as f32 * 0.0831 - 3.0,
+                (k / 200) as f32 * 0.17 - 2.0,
+            );
+            assert_eq!(
+                noise.at(x, y).to_bits(),
+                fbm(x, y, 7, 8).to_bits(),
+                "{x} {y}"
+            );
+        }
+    }
 
     #[test]
     fn same_seed_same_pixels_other_seed_other_pixels() {

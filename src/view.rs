@@ -290,10 +290,12 @@ fn rebuild(table: &TableSource, wind: Beaufort) -> Result<Vec<u8>, String> {
         ..BuildConfig::default()
     };
     let parsed = table.load().map_err(|e| e.to_string())?;
+    let config = config.for_table(&parsed);
     let label = table.label();
     let (scene, _falls, _timings) = build::plant_scene(&table.name, &parsed, &config)
         .map_err(|message| format!("{}: {message}", label.display()))?;
-    crate::gltf_writer::to_glb(&scene).map_err(|e| format!("{}: {e}", label.display()))
+    crate::gltf_writer::to_glb_with(&scene, &config.write)
+        .map_err(|e| format!("{}: {e}", label.display()))
 }
 
 /// Reads a built file, refusing one that is not a readable glTF binary.

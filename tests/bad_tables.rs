@@ -475,3 +475,37 @@ fn a_ground_that_is_neither_soil_nor_water_is_refused_with_its_field() {
     );
     assert!(!dir.path().join("sandy.glb").exists());
 }
+
+/// A table's texture size is a whole number of pixels in [8, 4096] (as `--texture-size`);
+/// anything else is refused naming the file and the field, and nothing is written.
+#[test]
+fn a_texture_size_out_of_range_or_not_whole_pixels_is_refused_with_its_field() {
+    let mut t = tulip();
+    for (size, fragment) in [
+        (json!(4), "must be in [8, 4096] (got 4)"),
+        (json!(5000), "must be in [8, 4096] (got 5000)"),
+        (json!(-3), "expected u32"),
+        (json!(12.5), "expected u32"),
+        (json!("256"), "expected u32"),
+    ] {
+        t["texture_size"] = size;
+        assert!(
+            has(&problems_of(&t), "texture_size", fragment),
+            "{:?}",
+            problems_of(&t)
+        );
+    }
+    t["texture_size"] = json!(4);
+    let dir = tempfile::tempdir().unwrap();
+    let (path, out) = build_written(dir.path(), "tiny.json", &t);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "{}: texture_size: must be in [8, 4096] (got 4)",
+            path.display()
+        )),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("tiny.glb").exists());
+}

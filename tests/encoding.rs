@@ -156,3 +156,38 @@ fn the_laminas_are_synthesised_at_the_size_stored_and_in_full_at_512() {
     let spring = leaf(&default, "spring");
     assert_eq!((spring.width(), spring.height()), (256, 256));
 }
+
+#[test]
+fn a_tables_texture_size_sets_its_images_and_the_command_line_overrides_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut table: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(table_path("tulip")).unwrap()).unwrap();
+    table["texture_size"] = serde_json::json!(64);
+    let path = dir.path().join("tulip.json");
+    std::fs::write(&path, table.to_string()).unwrap();
+    let sizes = |args: &[&str]| {
+        run_ok(
+            florigen()
+                .arg("build")
+                .arg(&path)
+                .args(args)
+                .arg("-o")
+                .arg(dir.path()),
+        );
+        let asset = gltf_reader::load(&dir.path().join("tulip.glb")).unwrap();
+        assert!(asset.images.len() >= 7);
+        let mut sizes: Vec<_> = asset
+            .images
+            .iter()
+            .map(|i| (i.width(), i.height()))
+            .collect();
+        sizes.dedup();
+        sizes
+    };
+    assert_eq!(sizes(&[]), [(64, 64)], "the table's size");
+    assert_eq!(
+        sizes(&["--texture-size", "128"]),
+        [(128, 128)],
+        "the command line's"
+    );
+}

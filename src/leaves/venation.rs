@@ -39,7 +39,7 @@ fn len(v: [f64; 2]) -> f64 {
 pub fn grow(seed: u64) -> Exemplar {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7e1a);
     let (influence, kill, step) = (0.12, 0.025, 0.012);
-    let mut sources: Vec<[f64; 2]> = (0..700)
+    let sources: Vec<[f64; 2]> = (0..700)
         .map(|_| [rng.gen::<f64>(), rng.gen::<f64>()])
         .collect();
     let mut nodes: Vec<Node> = (0..5)
@@ -52,16 +52,24 @@ pub fn grow(seed: u64) -> Exemplar {
     for (k, node) in nodes.iter().enumerate() {
         grid.insert(k, node.pos);
     }
+    // Each source's nearest node among the 3 × 3 cells around it, kept up to date as nodes are
+    // added (only a new node in those cells can change it), instead of searched afresh every
+    // step: the same node the search would find (the nearest, the lowest index of equally near
+    // ones), so the same venation.
+    let mut nearest: Vec<Option<(usize, f64)>> =
+        sources.iter().map(|s| grid.nearest(&nodes, *s)).collect();
+    let mut alive = vec![true; sources.len()];
+    let mut by_cell = SourceGrid::new(&sources);
     for _ in 0..160 {
-        if sources.is_empty() {
+        if !alive.contains(&true) {
             break;
         }
         let mut pull = vec![[0.0f64; 2]; nodes.len()];
         let mut pulled = vec![false; nodes.len()];
-        for s in &sources {
+        for (k, s) in sources.iter().enumerate() {
             // Only a node within the influence radius pulls: the nearest among the grid cells
             // around the source is the nearest of all whenever it is that close.
-            let Some(nearest) = grid.nearest(&nodes, *s) else {
+            let (true, Some(nearest)) = (alive[k], nearest[k]) else {
                 continue;
             };
             if nearest.1 < influence && nearest.1 > 1e-9 {
@@ -90,12 +98,25 @@ pub fn grow(seed: u64) -> Exemplar {
         if nodes.len() == before {
             break;
         }
-        // Older nodes were checked already: only the new ones can use a source up.
-        sources.retain(|s| {
-            nodes[before..]
-                .iter()
-                .all(|n| len(wrap_delta(n.pos, *s)) > kill)
-        });
+        // Only the new nodes can use a source up (older ones were checked already), and only
+        // one in the cells around it (the kill radius is well inside a cell); the rest that
+        // are near enough may now be its nearest.
+        for (k, node) in nodes.iter().enumerate().skip(before) {
+            for i in by_cell.around(node.pos) {
+                let d = len(wrap_delta(node.pos, sources[i]));
+                if d <= kill {
+                    alive[i] = false;
+                }
+                let closer = match nearest[i] {
+                    None => true,
+                    Some((bk, bd)) => d < bd || (d == bd && k < bk),
+                };
+                if closer {
+                    nearest[i] = Some((k, d));
+                }
+            }
+        }
+        by_cell.retain(&alive);
     }
     // Pipe model: a node's width grows with the nodes that drain through it.
     let mut drained = vec![1.0f64; nodes.len()];
@@ -176,6 +197,40 @@ impl NodeGrid {
             }
         }
         best
+    }
+}
+
+/// The live auxin sources by cell of the unit torus (the cells of [`NodeGrid`]), in their
+/// original order within each cell.
+struct SourceGrid {
+    cells: Vec<Vec<usize>>,
+}
+
+impl SourceGrid {
+    fn new(sources: &[[f64; 2]]) -> SourceGrid {
+        let mut cells = vec![Vec::new(); GRID_CELLS * GRID_CELLS];
+        for (k, s) in sources.iter().enumerate() {
+            cells[NodeGrid::cell_of(s[0]) * GRID_CELLS + NodeGrid::cell_of(s[1])].push(k);
+        }
+        SourceGrid { cells }
+    }
+
+    /// The sources in the 3 × 3 cells around `p`: those whose own 3 × 3 cells hold `p`.
+    fn around(&self, p: [f64; 2]) -> impl Iterator<Item = usize> + '_ {
+        let (i, j) = (NodeGrid::cell_of(p[0]), NodeGrid::cell_of(p[1]));
+        let n = GRID_CELLS;
+        [n - 1, 0, 1].into_iter().flat_map(move |di| {
+            [n - 1, 0, 1]
+                .into_iter()
+                .flat_map(move |dj| self.cells[(i + di) % n * n + (j + dj) % n].iter().copied())
+        })
+    }
+
+    /// Drops the sources used up.
+    fn retain(&mut self, alive: &[bool]) {
+        for cell in &mut self.cells {
+            cell.retain(|&k| alive[k]);
+        }
     }
 }
 

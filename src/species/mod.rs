@@ -63,6 +63,11 @@ pub struct SpeciesTable {
     /// (the lotus's pond), its surface, on which they float and drift slowly downwind.
     #[serde(default, skip_serializing_if = "is_soil")]
     pub ground: Ground,
+    /// Largest edge of the textures stored in this species' file, pixels (8–4096): larger
+    /// images are downsampled and the leaf laminas synthesised at this size (at most 512).
+    /// Absent: 256 (`texture::DEFAULT_MAX_SIZE`). `florigen build --texture-size` overrides it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture_size: Option<u32>,
 }
 
 fn is_default_habit(habit: &Habit) -> bool {

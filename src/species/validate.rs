@@ -185,6 +185,15 @@ pub fn validate(table: &SpeciesTable) -> Vec<TableProblem> {
     check_flower(&mut c, table);
     check_leaves(&mut c, table);
     check_fall(&mut c, table);
+    if let Some(size) = table.texture_size {
+        let sizes = crate::texture::TEXTURE_SIZES;
+        c.range(
+            "texture_size",
+            size as f64,
+            *sizes.start() as f64,
+            *sizes.end() as f64,
+        );
+    }
     super::organs::validate(&mut c, table);
     super::habit::validate(&mut c, table);
     c.problems
