@@ -80,6 +80,22 @@ pub struct Proxy {
     pub radius: f64,
 }
 
+/// The farthest any of the points sampled on each triangle ([`COVERAGE_DIVISIONS`] per edge)
+/// lies from its nearest proxy point, as `nearest` measures it, m.
+fn coverage(triangles: &[[DVec3; 3]], nearest: impl Fn(DVec3) -> f64) -> f64 {
+    let d = COVERAGE_DIVISIONS;
+    let mut coverage: f64 = 0.0;
+    for [a, b, c] in triangles {
+        for i in 0..=d {
+            for j in 0..=d - i {
+                let (u, v) = (i as f64 / d as f64, j as f64 / d as f64);
+                coverage = coverage.max(nearest(*a + (*b - *a) * u + (*c - *a) * v));
+            }
+        }
+    }
+    coverage
+}
+
 impl Proxy {
     /// Thins the vertices of `triangles` to points at least `spacing` apart (greedy, in the
     /// triangles' order: the same points every run) and measures the coverage. Both look only
@@ -92,16 +108,7 @@ impl Proxy {
                 grid.push(*v);
             }
         }
-        let d = COVERAGE_DIVISIONS;
-        let mut coverage: f64 = 0.0;
-        for [a, b, c] in triangles {
-            for i in 0..=d {
-                for j in 0..=d - i {
-                    let (u, v) = (i as f64 / d as f64, j as f64 / d as f64);
-                    coverage = coverage.max(grid.nearest(*a + (*b - *a) * u + (*c - *a) * v));
-                }
-            }
-        }
+        let coverage = coverage(triangles, |x| grid.nearest(x));
         let points = grid.points;
         let (centre, radius) = mean_sphere(&points);
         Proxy {
@@ -698,16 +705,7 @@ mod tests {
                 .fold(f64::INFINITY, f64::min)
                 .sqrt()
         };
-        let d = COVERAGE_DIVISIONS;
-        let mut coverage: f64 = 0.0;
-        for [a, b, c] in triangles {
-            for i in 0..=d {
-                for j in 0..=d - i {
-                    let (u, v) = (i as f64 / d as f64, j as f64 / d as f64);
-                    coverage = coverage.max(nearest(*a + (*b - *a) * u + (*c - *a) * v));
-                }
-            }
-        }
+        let coverage = coverage(triangles, nearest);
         (points, coverage)
     }
 
