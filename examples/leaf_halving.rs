@@ -7,24 +7,13 @@
 //! `cargo run --release --example leaf_halving -- /tmp/halving`.
 use florigen::leaves::{self, FULL_SIZE, HALF_SIZE, STAGES};
 use florigen::relief::{self, NORMAL_MAP_SIZE};
+use florigen::texture::psnr_and_largest_error;
 use image::{imageops, RgbImage};
 use std::time::Instant;
 
 const SPECIES: [&str; 5] = ["gardenia", "lily", "lotus", "orchid", "tulip"];
 const CROP: u32 = 64;
 const ZOOM: u32 = 4;
-
-/// PSNR (dB, peak 255) and the largest per-channel difference of two equal-sized images.
-fn compare(a: &RgbImage, b: &RgbImage) -> (f64, u8) {
-    let (mut sq, mut max) = (0.0f64, 0u8);
-    for (&x, &y) in a.as_raw().iter().zip(b.as_raw()) {
-        let d = x.abs_diff(y);
-        sq += (d as f64).powi(2);
-        max = max.max(d);
-    }
-    let mse = sq / a.as_raw().len() as f64;
-    (10.0 * (255.0f64.powi(2) / mse.max(1e-12)).log10(), max)
-}
 
 /// Old | new | |difference| × 8, each a magnified crop at (x, y).
 fn crops(old: &RgbImage, new: &RgbImage, x: u32, y: u32) -> RgbImage {
@@ -79,7 +68,7 @@ fn main() {
         full_cpu += full_s.0;
         half_cpu += half_s.0;
         for (k, stage) in STAGES.iter().enumerate() {
-            let (psnr, max) = compare(&old[k], &new[k]);
+            let (psnr, max) = psnr_and_largest_error(&old[k], &new[k]);
             // For scale: what the writer's JPEG (quality 85) keeps of the old image.
             let mut jpeg = Vec::new();
             old[k]
@@ -88,7 +77,7 @@ fn main() {
                 ))
                 .unwrap();
             let decoded = image::load_from_memory(&jpeg).unwrap().to_rgb8();
-            let (jpeg_psnr, jpeg_max) = compare(&old[k], &decoded);
+            let (jpeg_psnr, jpeg_max) = psnr_and_largest_error(&old[k], &decoded);
             println!(
                 "{name:9} {:10} PSNR {psnr:5.1} dB, largest error {max:3} (its JPEG q85: {jpeg_psnr:.1} dB, {jpeg_max})",
                 stage.name
@@ -105,7 +94,7 @@ fn main() {
         if relief > 0.0 {
             let a = relief::normal_map(&old_height, NORMAL_MAP_SIZE, relief);
             let b = relief::normal_map(&new_height, NORMAL_MAP_SIZE, relief);
-            let (psnr, max) = compare(&a, &b);
+            let (psnr, max) = psnr_and_largest_error(&a, &b);
             println!(
                 "{name:9} {:10} PSNR {psnr:5.1} dB, largest error {max:3}",
                 "relief"

@@ -359,8 +359,34 @@ fn fbm(x: f32, y: f32, seed: u64, period: i64) -> f32 {
     sum / 0.875
 }
 
+/// PSNR (dB, peak 255) and the largest per-channel difference of two equal-sized images: how
+/// the tests and `examples/leaf_halving` judge a change of synthesis or encoding. Identical
+/// images give about 168 dB (the squared error is floored at 10⁻¹²).
+pub fn psnr_and_largest_error(a: &RgbImage, b: &RgbImage) -> (f64, u8) {
+    let (mut sq, mut max) = (0.0f64, 0u8);
+    for (&x, &y) in a.as_raw().iter().zip(b.as_raw()) {
+        let d = x.abs_diff(y);
+        sq += (d as f64).powi(2);
+        max = max.max(d);
+    }
+    let mse = sq / a.as_raw().len() as f64;
+    (10.0 * (255.0f64.powi(2) / mse.max(1e-12)).log10(), max)
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn psnr_of_an_error_of_one_everywhere_is_twenty_log_255() {
+        let a = RgbImage::from_pixel(4, 4, image::Rgb([10, 20, 30]));
+        let mut b = a.clone();
+        b.pixels_mut().for_each(|p| p.0 = p.0.map(|c| c + 1));
+        let (psnr, largest) = psnr_and_largest_error(&a, &b);
+        assert!((psnr - 20.0 * 255f64.log10()).abs() < 1e-9, "{psnr}");
+        assert_eq!(largest, 1);
+        b.put_pixel(0, 0, image::Rgb([13, 21, 31]));
+        assert_eq!(psnr_and_largest_error(&a, &b).1, 3);
+    }
+
     use super::*;
     use crate::species::Colour;
 

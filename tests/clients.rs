@@ -212,14 +212,9 @@ fn three_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         "three.js missing: run scripts/setup.sh"
     );
     let files: Vec<_> = SPECIES.iter().map(|s| glb(s)).collect();
-    let out = Command::new("node")
-        .arg(repo().join("tools/clients/three_check.mjs"))
-        .args(&files)
-        .output()
-        .expect("run node");
     for (name, r) in SPECIES
         .iter()
-        .zip(client_results(out, "three.js", SPECIES.len()))
+        .zip(node_results("three_check.mjs", "three.js", &files))
     {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");
@@ -317,13 +312,11 @@ fn blender_shows_one_leaf_stage_at_a_time_in_every_clip() {
                             .fold(glam::Vec3::NEG_INFINITY, |a, p| a.max(*p));
                         let b = &bounds[node.as_str()];
                         let (blo, bhi) = (floats(&b[0]), floats(&b[1]));
-                        // Blender (x, y, z) is glTF (x, z, −y).
-                        let tlo = glam::Vec3::new(blo[0], blo[2], -bhi[1]);
-                        let thi = glam::Vec3::new(bhi[0], bhi[2], -blo[1]);
-                        let off = (tlo - lo)
-                            .abs()
-                            .max_element()
-                            .max((thi - hi).abs().max_element());
+                        let (tlo, thi) = blender_box_in_gltf(
+                            glam::Vec3::from_slice(&blo),
+                            glam::Vec3::from_slice(&bhi),
+                        );
+                        let off = largest_corner_offset((tlo, thi), (lo, hi));
                         assert!(
                             off < 2e-3,
                             "{name} {} at {t:.3} s, {node}: Blender {tlo}..{thi}, ours {lo}..{hi}",
@@ -464,15 +457,10 @@ fn babylon_js_loads_every_file_and_plays_every_clip_with_our_durations() {
         "Babylon.js missing: run scripts/setup.sh"
     );
     let files: Vec<_> = SPECIES.iter().map(|s| glb(s)).collect();
-    let out = Command::new("node")
-        .arg(repo().join("tools/clients/babylon_check.mjs"))
-        .args(&files)
-        .output()
-        .expect("run node");
     let mut clips_checked = 0;
     for (name, r) in SPECIES
         .iter()
-        .zip(client_results(out, "Babylon.js", SPECIES.len()))
+        .zip(node_results("babylon_check.mjs", "Babylon.js", &files))
     {
         assert_eq!(r["errors"], Value::Array(vec![]), "{name}: {}", r["errors"]);
         assert_eq!(r["webgl"], 0, "{name}: WebGL error while drawing");

@@ -30,12 +30,7 @@ fn json_of(file: &Path) -> Value {
 }
 
 fn three(files: &[PathBuf]) -> Vec<Value> {
-    let out = Command::new("node")
-        .arg(repo().join("tools/clients/three_check.mjs"))
-        .args(files)
-        .output()
-        .expect("run node");
-    client_results(out, "three.js", files.len())
+    node_results("three_check.mjs", "three.js", files)
 }
 
 /// Largest distance between the sampled node points of two three.js results, m, and how many

@@ -239,15 +239,10 @@ fn vec3(v: &serde_json::Value) -> Vec3 {
 #[test]
 fn three_js_plays_every_skinned_clip_where_our_sampler_does() {
     let files: Vec<PathBuf> = SPECIES.iter().map(|s| skinned(s)).collect();
-    let out = std::process::Command::new("node")
-        .arg(repo().join("tools/clients/three_check.mjs"))
-        .args(&files)
-        .output()
-        .expect("run node (scripts/setup.sh installs three.js and chromium)");
     let mut compared = 0;
     for (name, r) in SPECIES
         .iter()
-        .zip(client_results(out, "three.js", SPECIES.len()))
+        .zip(node_results("three_check.mjs", "three.js", &files))
     {
         assert_eq!(
             r["errors"],
@@ -280,10 +275,7 @@ fn three_js_plays_every_skinned_clip_where_our_sampler_does() {
                     let b = &meshes[node.as_str()];
                     let (lo, hi) = bounds_of(&asset, &ours.name, duration * f, &[i]);
                     let (tlo, thi) = (vec3(&b[0]), vec3(&b[1]));
-                    let off = (tlo - lo)
-                        .abs()
-                        .max_element()
-                        .max((thi - hi).abs().max_element());
+                    let off = largest_corner_offset((tlo, thi), (lo, hi));
                     assert!(
                         off < 2e-3,
                         "{name} {} at {f}, {node}: three.js {tlo}..{thi}, ours {lo}..{hi}",
@@ -375,16 +367,8 @@ fn blender_plays_every_skinned_clip_where_our_sampler_does() {
                 for &i in &drawn {
                     let (lo, hi) = bounds_of(&asset, &clip.name, t, &[i]);
                     let b = object(i, bounds);
-                    // Blender (x, y, z) is glTF (x, z, −y).
-                    let (blo, bhi) = (vec3(&b[0]), vec3(&b[1]));
-                    let (tlo, thi) = (
-                        Vec3::new(blo.x, blo.z, -bhi.y),
-                        Vec3::new(bhi.x, bhi.z, -blo.y),
-                    );
-                    let off = (tlo - lo)
-                        .abs()
-                        .max_element()
-                        .max((thi - hi).abs().max_element());
+                    let (tlo, thi) = blender_box_in_gltf(vec3(&b[0]), vec3(&b[1]));
+                    let off = largest_corner_offset((tlo, thi), (lo, hi));
                     assert!(
                         off < 2e-3,
                         "{name} {} at {t:.3} s, {}: Blender {tlo}..{thi}, ours {lo}..{hi}",

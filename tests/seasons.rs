@@ -9,6 +9,7 @@ use florigen::geometry::bezier::{self, Resolution};
 use florigen::geometry::{lamina, peltate, plant};
 use florigen::gltf_reader::{self, Pose};
 use florigen::leaves::{self, synthesis, venation, FULL_SIZE, HALF_SIZE, STAGES};
+use florigen::texture::psnr_and_largest_error;
 
 #[test]
 fn curl_factor_grows_towards_the_margins_and_more_across_than_along_for_every_species() {
@@ -201,18 +202,6 @@ fn lamina_is_seamless_true_to_its_histogram_and_aperiodic(
             "{n}², channel {c} repeats with the exemplar's period"
         );
     }
-}
-
-/// PSNR (dB, peak 255) and the largest per-channel difference of two equal-sized images.
-fn psnr_and_largest_error(a: &image::RgbImage, b: &image::RgbImage) -> (f64, u8) {
-    let (mut sq, mut max) = (0.0f64, 0u8);
-    for (&x, &y) in a.as_raw().iter().zip(b.as_raw()) {
-        let d = x.abs_diff(y);
-        sq += (d as f64).powi(2);
-        max = max.max(d);
-    }
-    let mse = sq / a.as_raw().len() as f64;
-    (10.0 * (255.0f64.powi(2) / mse.max(1e-12)).log10(), max)
 }
 
 #[test]

@@ -288,15 +288,28 @@ pub fn posed_flowers(table: &SpeciesTable, plant: &PlantGeometry, t: f64) -> Vec
 /// three key times of every flower that opens, and `between` evenly spaced samples over the
 /// whole bloom, sorted, without repeats.
 pub fn plant_check_times(table: &SpeciesTable, between: usize) -> Vec<f64> {
+    let schedules = bloom::opening_flowers(table)
+        .into_iter()
+        .flat_map(|(_, k, offset)| {
+            let organ = bloom::organ_schedule_at(table, offset);
+            let petals = bloom::flower_schedules(table, k, offset);
+            petals.into_iter().flatten().chain([organ])
+        });
+    key_and_even_times(schedules, 0.0, between)
+}
+
+/// Time 0, every schedule's three key times and `between` evenly spaced samples over (0, end)
+/// (end: the latest bloom, at least `end_at_least`), sorted, without repeats.
+fn key_and_even_times(
+    schedules: impl IntoIterator<Item = bloom::PetalSchedule>,
+    end_at_least: f64,
+    between: usize,
+) -> Vec<f64> {
     let mut times = vec![0.0];
-    let mut end: f64 = 0.0;
-    for (_, k, offset) in bloom::opening_flowers(table) {
-        let organ = bloom::organ_schedule_at(table, offset);
-        let petals = bloom::flower_schedules(table, k, offset);
-        for s in petals.into_iter().flatten().chain([organ]) {
-            times.extend([s.bud, s.opening, s.bloom]);
-            end = end.max(s.bloom);
-        }
+    let mut end = end_at_least;
+    for s in schedules {
+        times.extend([s.bud, s.opening, s.bloom]);
+        end = end.max(s.bloom);
     }
     times.extend((1..=between).map(|k| end * k as f64 / (between + 1) as f64));
     times.sort_by(f64::total_cmp);
@@ -533,17 +546,9 @@ pub fn intersecting_pairs(organs: &[PosedOrgan]) -> Vec<(String, String)> {
 /// Times at which to check the `bloom` clip: every petal's and the organs' three key times and
 /// `between` evenly spaced samples over the clip, sorted, without repeats.
 pub fn check_times(table: &SpeciesTable, between: usize) -> Vec<f64> {
-    let mut times = vec![0.0];
     let organ = bloom::organ_schedule(table);
-    let mut end = organ.bloom;
-    for s in bloom::schedules(table).into_iter().flatten().chain([organ]) {
-        times.extend([s.bud, s.opening, s.bloom]);
-        end = end.max(s.bloom);
-    }
-    times.extend((1..=between).map(|k| end * k as f64 / (between + 1) as f64));
-    times.sort_by(f64::total_cmp);
-    times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    times
+    let schedules = bloom::schedules(table).into_iter().flatten().chain([organ]);
+    key_and_even_times(schedules, organ.bloom, between)
 }
 
 #[cfg(test)]

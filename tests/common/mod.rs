@@ -145,6 +145,34 @@ pub fn blender_results(script: &str, files: &[PathBuf]) -> Vec<serde_json::Value
     client_results(out, "blender", files.len())
 }
 
+/// Runs one of `tools/clients/`'s node scripts on `files` and returns its FLORIGEN_RESULT line
+/// for each file (`client_results`); `client` names the client in a failure.
+pub fn node_results(script: &str, client: &str, files: &[PathBuf]) -> Vec<serde_json::Value> {
+    let out = Command::new("node")
+        .arg(repo().join("tools/clients").join(script))
+        .args(files)
+        .output()
+        .expect("run node (scripts/setup.sh installs the clients and chromium)");
+    client_results(out, client, files.len())
+}
+
+/// A box as Blender reports it, in glTF's axes: Blender (x, y, z) is glTF (x, z, −y).
+pub fn blender_box_in_gltf(lo: glam::Vec3, hi: glam::Vec3) -> (glam::Vec3, glam::Vec3) {
+    (
+        glam::Vec3::new(lo.x, lo.z, -hi.y),
+        glam::Vec3::new(hi.x, hi.z, -lo.y),
+    )
+}
+
+/// The largest coordinate difference between the corresponding corners of two boxes
+/// (lower, upper), m.
+pub fn largest_corner_offset(a: (glam::Vec3, glam::Vec3), b: (glam::Vec3, glam::Vec3)) -> f32 {
+    (a.0 - b.0)
+        .abs()
+        .max_element()
+        .max((a.1 - b.1).abs().max_element())
+}
+
 /// Runs the Khronos validator on `files` and asserts one report per file, each with no error
 /// and no warning (its messages shown when not).
 #[allow(dead_code)]
