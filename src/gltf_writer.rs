@@ -238,13 +238,6 @@ struct Pool {
     blobs: Vec<(json::Index<json::Accessor>, Vec<u8>)>,
 }
 
-/// Whether accessor data is unsigned bytes read as [0, 1] (the `normalized` flag of the
-/// accessor, which the component type alone does not tell for bytes).
-enum DataKind {
-    NormalizedBytes,
-    Other,
-}
-
 enum Data<'a> {
     F32(&'a [f32]),
     /// Vec3 floats that the EXPONENTIAL filter (`--compress`) gives back unchanged, filtered
@@ -268,6 +261,128 @@ enum Data<'a> {
         values: &'a [f32],
         unit: bool,
     },
+}
+
+/// Accessor data encoded: its bytes and what the accessor says of them.
+struct Encoded {
+    bytes: Vec<u8>,
+    component: json::accessor::ComponentType,
+    /// Elements.
+    count: usize,
+    /// The values as a client reads them (for min/max; empty where no bounds are written).
+    values: Vec<f64>,
+    normalized: bool,
+    /// The meshopt filter `--compress` gives the view.
+    filter: compress::Filter,
+}
+
+impl Data<'_> {
+    /// The bytes of `width`-component elements; non-finite floats are refused (`what` names
+    /// the data in the error).
+    fn encode(self, width: usize, what: &str) -> Result<Encoded, WriteError> {
+        use json::accessor::ComponentType;
+        let finite = |v: &[f32]| match v.iter().all(|x| x.is_finite()) {
+            true => Ok(()),
+            false => Err(WriteError::NotFinite(what.to_string())),
+        };
+        let filter = match self {
+            Data::I8Normalized { unit: true, .. } => compress::Filter::Octahedral,
+            Data::F32Exponential(_, bits) => compress::Filter::Exponential { bits },
+            _ => compress::Filter::None,
+        };
+        let normalized = matches!(
+            self,
+            Data::I16Normalized(_)
+                | Data::U16Normalized(_)
+                | Data::I8Normalized { .. }
+                | Data::U8 {
+                    normalized: true,
+                    ..
+                }
+        );
+        let as_f64 = |v: &[f32]| v.iter().map(|&x| x as f64).collect();
+        let (bytes, component, count, values): (Vec<u8>, ComponentType, usize, Vec<f64>) =
+            match self {
+                Data::F32(v) | Data::F32Exponential(v, _) => {
+                    finite(v)?;
+                    (
+                        le_bytes(v, f32::to_le_bytes),
+                        ComponentType::F32,
+                        v.len() / width,
+                        as_f64(v),
+                    )
+                }
+                Data::U16(v) => {
+                    let values = v.iter().map(|&x| x as f64).collect();
+                    (
+                        le_bytes(v, u16::to_le_bytes),
+                        ComponentType::U16,
+                        v.len() / width,
+                        values,
+                    )
+                }
+                Data::U8 { values: v, .. } => (
+                    v.to_vec(),
+                    ComponentType::U8,
+                    v.len() / width,
+                    v.iter().map(|&x| x as f64).collect(),
+                ),
+                Data::U32(v) => {
+                    let values = v.iter().map(|&x| x as f64).collect();
+                    (
+                        le_bytes(v, u32::to_le_bytes),
+                        ComponentType::U32,
+                        v.len(),
+                        values,
+                    )
+                }
+                Data::I16Normalized(v) => {
+                    finite(v)?;
+                    let ints: Vec<i16> = v.iter().map(|&x| quantise_i16(x)).collect();
+                    let values = ints.iter().map(|&i| i as f64 / 32767.0).collect();
+                    (
+                        le_bytes(&ints, i16::to_le_bytes),
+                        ComponentType::I16,
+                        v.len() / width,
+                        values,
+                    )
+                }
+                Data::U16Normalized(v) => {
+                    finite(v)?;
+                    let ints: Vec<u16> = v.iter().map(|&x| quantise_u16(x)).collect();
+                    let values = ints.iter().map(|&i| i as f64 / 65535.0).collect();
+                    (
+                        le_bytes(&ints, u16::to_le_bytes),
+                        ComponentType::U16,
+                        v.len() / width,
+                        values,
+                    )
+                }
+                Data::I8Normalized { values: v, .. } => {
+                    let bytes = v
+                        .chunks_exact(3)
+                        .flat_map(|c| {
+                            let [x, y, z] = [0, 1, 2].map(|k| quantise_i8(c[k]).to_le_bytes()[0]);
+                            [x, y, z, 0]
+                        })
+                        .collect();
+                    (bytes, ComponentType::I8, v.len() / 3, Vec::new())
+                }
+            };
+        Ok(Encoded {
+            bytes,
+            component,
+            count,
+            values,
+            normalized,
+            filter,
+        })
+    }
+}
+
+/// Little-endian bytes of `values`, one after another.
+fn le_bytes<T: Copy, const N: usize>(values: &[T], to_le: fn(T) -> [u8; N]) -> Vec<u8> {
+    values.iter().flat_map(|&x| to_le(x)).collect()
 }
 
 impl Writer {
@@ -304,145 +419,31 @@ impl Writer {
         bounds: bool,
         what: &str,
     ) -> Result<json::Index<json::Accessor>, WriteError> {
-        use json::accessor::ComponentType;
         let width = kind.multiplicity();
-        let data_filter = matches!(data, Data::I8Normalized { unit: true, .. });
-        let exponential = match data {
-            Data::F32Exponential(_, bits) => Some(bits),
-            _ => None,
-        };
-        let unsigned = matches!(data, Data::U16Normalized(_));
-        let data_kind = match data {
-            Data::U8 {
-                normalized: true, ..
-            } => DataKind::NormalizedBytes,
-            _ => DataKind::Other,
-        };
-        let (bytes, component, count, values): (Vec<u8>, ComponentType, usize, Vec<f64>) =
-            match data {
-                Data::F32(v) | Data::F32Exponential(v, _) => {
-                    if v.iter().any(|x| !x.is_finite()) {
-                        return Err(WriteError::NotFinite(what.to_string()));
-                    }
-                    let values = v.iter().map(|&x| x as f64).collect();
-                    (
-                        v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-                        ComponentType::F32,
-                        v.len() / width,
-                        values,
-                    )
-                }
-                Data::U16(v) => {
-                    let values = v.iter().map(|&x| x as f64).collect();
-                    (
-                        v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-                        ComponentType::U16,
-                        v.len() / width,
-                        values,
-                    )
-                }
-                Data::U8 { values: v, .. } => (
-                    v.to_vec(),
-                    ComponentType::U8,
-                    v.len() / width,
-                    v.iter().map(|&x| x as f64).collect(),
-                ),
-                Data::U32(v) => {
-                    let values = v.iter().map(|&x| x as f64).collect();
-                    (
-                        v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-                        ComponentType::U32,
-                        v.len(),
-                        values,
-                    )
-                }
-                Data::I16Normalized(v) => {
-                    if v.iter().any(|x| !x.is_finite()) {
-                        return Err(WriteError::NotFinite(what.to_string()));
-                    }
-                    let ints: Vec<i16> = v.iter().map(|&x| quantise_i16(x)).collect();
-                    let values = ints.iter().map(|&i| i as f64 / 32767.0).collect();
-                    (
-                        ints.iter().flat_map(|x| x.to_le_bytes()).collect(),
-                        ComponentType::I16,
-                        v.len() / width,
-                        values,
-                    )
-                }
-                Data::U16Normalized(v) => {
-                    if v.iter().any(|x| !x.is_finite()) {
-                        return Err(WriteError::NotFinite(what.to_string()));
-                    }
-                    let ints: Vec<u16> = v.iter().map(|&x| quantise_u16(x)).collect();
-                    let values = ints.iter().map(|&i| i as f64 / 65535.0).collect();
-                    (
-                        ints.iter().flat_map(|x| x.to_le_bytes()).collect(),
-                        ComponentType::U16,
-                        v.len() / width,
-                        values,
-                    )
-                }
-                Data::I8Normalized { values: v, .. } => {
-                    let bytes = v
-                        .chunks_exact(3)
-                        .flat_map(|c| {
-                            let [x, y, z] = [0, 1, 2].map(|k| quantise_i8(c[k]).to_le_bytes()[0]);
-                            [x, y, z, 0]
-                        })
-                        .collect();
-                    (bytes, ComponentType::I8, v.len() / 3, Vec::new())
-                }
-            };
-        let normalized = matches!(component, ComponentType::I16 | ComponentType::I8)
-            || unsigned
-            || matches!(data_kind, DataKind::NormalizedBytes);
+        let encoded = data.encode(width, what)?;
+        let component = encoded.component;
         let key = AccessorKey {
-            bytes,
+            bytes: encoded.bytes,
             component: component.as_gl_enum(),
             kind: width as u32,
             target: target.map(|t| t as u32),
             bounds,
-            normalized,
+            normalized: encoded.normalized,
             quaternion_bits: self.pool_bits(target.is_none(), component.as_gl_enum(), width),
         };
         if let Some(&index) = self.written.get(&key) {
             return Ok(index);
         }
         let (min, max) = if bounds {
-            component_bounds(&values, width)
+            component_bounds(&encoded.values, width)
         } else {
             (None, None)
         };
-        let (view, byte_offset) = match target {
-            Some(json::buffer::Target::ElementArrayBuffer) => {
-                let role = ViewRole::Indices {
-                    index_bytes: component.size(),
-                };
-                (self.view(&key.bytes, target, role), None)
-            }
-            Some(_) => {
-                // Normalized bytes are padded to 4 per element (attribute alignment).
-                let stride = (component.size() * width).div_ceil(4) * 4;
-                let filter = match (data_filter, exponential) {
-                    (true, _) => compress::Filter::Octahedral,
-                    (false, Some(bits)) => compress::Filter::Exponential { bits },
-                    (false, None) => compress::Filter::None,
-                };
-                let role = ViewRole::Attributes { stride, filter };
-                let view = self.view(&key.bytes, target, role);
-                if stride != component.size() * width {
-                    self.root.buffer_views[view.value()].byte_stride =
-                        Some(json::buffer::Stride(stride));
-                    self.quantised = true;
-                }
-                (view, None)
-            }
-            None => (self.pool_view(key.component, width), None),
-        };
+        let view = self.accessor_view(&key, target, (component, width), encoded.filter);
         let index = self.root.push(json::Accessor {
             buffer_view: Some(view),
-            byte_offset,
-            count: USize64(count as u64),
+            byte_offset: None,
+            count: USize64(encoded.count as u64),
             component_type: Valid(json::accessor::GenericComponentType(component)),
             extensions: None,
             extras: None,
@@ -450,7 +451,7 @@ impl Writer {
             min,
             max,
             name: None,
-            normalized,
+            normalized: encoded.normalized,
             sparse: None,
         });
         if target.is_none() {
@@ -458,6 +459,40 @@ impl Writer {
         }
         self.written.insert(key, index);
         Ok(index)
+    }
+
+    /// The view an accessor's data (`key.bytes`, elements of `width` `component`s) goes in: a
+    /// view of its own for indices and vertex data (strided where its elements are padded to
+    /// 4 bytes, which only KHR_mesh_quantization allows), the shared pool of its layout for
+    /// animation data.
+    fn accessor_view(
+        &mut self,
+        key: &AccessorKey,
+        target: Option<json::buffer::Target>,
+        (component, width): (json::accessor::ComponentType, usize),
+        filter: compress::Filter,
+    ) -> json::Index<json::buffer::View> {
+        match target {
+            Some(json::buffer::Target::ElementArrayBuffer) => {
+                let role = ViewRole::Indices {
+                    index_bytes: component.size(),
+                };
+                self.view(&key.bytes, target, role)
+            }
+            Some(_) => {
+                // Normalized bytes are padded to 4 per element (attribute alignment).
+                let stride = (component.size() * width).div_ceil(4) * 4;
+                let role = ViewRole::Attributes { stride, filter };
+                let view = self.view(&key.bytes, target, role);
+                if stride != component.size() * width {
+                    self.root.buffer_views[view.value()].byte_stride =
+                        Some(json::buffer::Stride(stride));
+                    self.quantised = true;
+                }
+                view
+            }
+            None => self.pool_view(key.component, width),
+        }
     }
 
     /// The quaternion bits that tell pooled data of this layout apart: only rotations (i16×4)

@@ -198,45 +198,8 @@ pub fn compose(
     materials: MaterialMode,
     texture_size: u32,
 ) -> Scene {
-    let mut scene = Scene {
-        name: name.to_string(),
-        nodes: Vec::new(),
-        roots: Vec::new(),
-        meshes: Vec::new(),
-        materials: Vec::new(),
-        textures: Vec::new(),
-        clips,
-        skins: Vec::new(),
-        extras: serde_json::json!({
-            "species": name,
-            "common_name": table.common_name,
-            "latin_name": table.latin_name,
-            "sources": table.sources,
-            "generator": concat!("florigen ", env!("CARGO_PKG_VERSION")),
-        }),
-    };
-    if table.ground == crate::species::Ground::Water {
-        // So that a client (our previews) draws the plane y = 0 as water; soil says nothing.
-        scene.extras["ground"] = serde_json::json!("water");
-    }
-    let seed = table.seed;
-
-    let stem_texture = scene.add_texture(
-        "stem",
-        texture::stem(table.stem.color.rgb().unwrap_or_default(), seed),
-    );
-    let stem_material = scene.add_material("stem", Some(stem_texture), [1.0; 4], 0.7);
-    let stem_mesh = scene.add_mesh("stem", plant.stem.clone(), Vec::new(), stem_material);
-    let centres = &plant.stem_axis.centres;
-    scene.meshes[stem_mesh].skinning = stem_skinning(&plant.stem, centres);
-    let mut stem = node(&Placement {
-        name: crate::names::STEM.into(),
-        translation: glam::DVec3::ZERO,
-        rotation: glam::DQuat::IDENTITY,
-        scale: 1.0,
-    });
-    stem.mesh = Some(stem_mesh);
-
+    let mut scene = Scene::empty(name, table, clips);
+    let (mut stem, stem_material) = scene.add_stem(table, plant);
     let leaf_nodes = scene.add_leaves(table, &plant.leaves, materials, texture_size);
     let parts = scene.add_flower_meshes(table, plant, materials);
     // Petals that fall one by one (or as a corolla) hang under a still node at their flower's
@@ -248,57 +211,20 @@ pub fn compose(
         .iter()
         .map(|flower| scene.flower_node(flower, plant, &parts, held_apart))
         .unzip();
-    let axis_nodes = scene.add_axes(table, plant, stem_material, seed);
+    let axis_nodes = scene.add_axes(table, plant, stem_material, table.seed);
     let flower_indices: Vec<usize> = flowers.into_iter().map(|f| scene.push_node(f)).collect();
     let anchors = crate::animation::sway::anchors(table, plant);
-    let flower_links = anchors.flowers.iter().copied().map(Some).collect();
-    let parts: Vec<(usize, Option<usize>)> = [
-        (axis_nodes.clone(), anchors.axes.clone()),
-        (leaf_nodes, anchors.leaves.clone()),
-        (flower_indices, flower_links),
-    ]
-    .into_iter()
-    .flat_map(|(nodes, links)| nodes.into_iter().zip(links))
-    .collect();
     // A bending side axis's mesh is skinned to joints of its own, which ride where it did.
     let bent: Vec<usize> = anchors.sides.iter().map(|s| axis_nodes[s.axis]).collect();
-    let parts: Vec<(usize, Option<usize>)> = parts
-        .into_iter()
-        .filter(|(n, _)| !bent.contains(n))
-        .collect();
-    let mut riders: Vec<(usize, usize)> = parts
-        .iter()
-        .filter_map(|&(n, link)| link.map(|l| (n, l)))
-        .collect();
-    let side_joints = scene.add_side_joints(plant, &anchors, &mut riders);
-    let side_roots: Vec<(usize, Option<usize>)> = anchors
-        .sides
-        .iter()
-        .zip(&side_joints)
-        .map(|(s, joints)| (joints[0], s.parent))
-        .collect();
-    riders.extend(side_roots.iter().filter_map(|&(n, l)| l.map(|l| (n, l))));
-    let parts: Vec<(usize, Option<usize>)> = parts.into_iter().chain(side_roots).collect();
-    // What grows from the crown stands on the ground, beside the stem.
-    let grounded: Vec<usize> = parts
-        .iter()
-        .filter(|(_, link)| link.is_none())
-        .map(|&(n, _)| n)
-        .collect();
-    let (joints, base) = scene.add_stem_joints(centres, &riders);
-    // The skin's joints: the links' (index = link), then the fixed base's.
-    stem.skin = Some(scene.skins.len());
-    scene.skins.push(Skin {
-        name: scene.resource_name("stem"),
-        joints: [joints.clone(), vec![base]].concat(),
-        inverse_bind: centres[..joints.len()]
-            .iter()
-            .chain([&centres[0]])
-            .map(|c| glam::Mat4::from_translation(-c.as_vec3()))
-            .collect(),
-    });
+    let mounted = scene.mount_parts(
+        plant,
+        &anchors,
+        [axis_nodes, leaf_nodes, flower_indices],
+        &bent,
+    );
+    let (joints, base) = scene.skin_stem(&mut stem, &plant.stem_axis.centres, &mounted.riders);
     let stem_index = scene.push_node(stem);
-    let bent_roots = scene.skin_side_axes(plant, &anchors, (&side_joints, &joints), &bent);
+    let bent_roots = scene.skin_side_axes(plant, &anchors, (&mounted.side_joints, &joints), &bent);
     let mut root = node(&Placement {
         name: name.to_string(),
         translation: glam::DVec3::ZERO,
@@ -307,7 +233,7 @@ pub fn compose(
     });
     root.children = [
         vec![base],
-        grounded,
+        mounted.grounded,
         petal_holders.into_iter().flatten().collect(),
     ]
     .concat();
@@ -316,6 +242,132 @@ pub fn compose(
     // plant's (as the validator wants), and its joints are in the plant's tree.
     scene.roots = [vec![root_index, stem_index], bent_roots].concat();
     scene
+}
+
+/// Where [`Scene::mount_parts`] put the plant's parts.
+struct Mounted {
+    /// (node, link) of every part riding on a stem link, for the stem's joints to take.
+    riders: Vec<(usize, usize)>,
+    /// Each bending side axis's joints, base first.
+    side_joints: Vec<Vec<usize>>,
+    /// The parts growing from the crown, which stand on the ground beside the stem.
+    grounded: Vec<usize>,
+}
+
+impl Scene {
+    /// A scene with nothing in it yet but its clips and the species' extras.
+    fn empty(name: &str, table: &SpeciesTable, clips: Vec<Clip>) -> Scene {
+        let mut scene = Scene {
+            name: name.to_string(),
+            nodes: Vec::new(),
+            roots: Vec::new(),
+            meshes: Vec::new(),
+            materials: Vec::new(),
+            textures: Vec::new(),
+            clips,
+            skins: Vec::new(),
+            extras: serde_json::json!({
+                "species": name,
+                "common_name": table.common_name,
+                "latin_name": table.latin_name,
+                "sources": table.sources,
+                "generator": concat!("florigen ", env!("CARGO_PKG_VERSION")),
+            }),
+        };
+        if table.ground == crate::species::Ground::Water {
+            // So that a client (our previews) draws the plane y = 0 as water; soil says nothing.
+            scene.extras["ground"] = serde_json::json!("water");
+        }
+        scene
+    }
+
+    /// The stem's texture, material and skinned mesh, and its node (not yet pushed: its skin
+    /// comes once its joints are); returns the node and the material the side axes share.
+    fn add_stem(&mut self, table: &SpeciesTable, plant: &PlantGeometry) -> (Node, usize) {
+        let stem_texture = self.add_texture(
+            "stem",
+            texture::stem(table.stem.color.rgb().unwrap_or_default(), table.seed),
+        );
+        let stem_material = self.add_material("stem", Some(stem_texture), [1.0; 4], 0.7);
+        let stem_mesh = self.add_mesh("stem", plant.stem.clone(), Vec::new(), stem_material);
+        self.meshes[stem_mesh].skinning = stem_skinning(&plant.stem, &plant.stem_axis.centres);
+        let mut stem = node(&Placement {
+            name: crate::names::STEM.into(),
+            translation: glam::DVec3::ZERO,
+            rotation: glam::DQuat::IDENTITY,
+            scale: 1.0,
+        });
+        stem.mesh = Some(stem_mesh);
+        (stem, stem_material)
+    }
+
+    /// Hangs each part (`nodes`: the side axes', the leaves' and the flowers', in that order)
+    /// on the link `anchors` puts it on: the bending side axes (`bent`) get joints of their
+    /// own, which take their riders and ride the stem link the axis grows from.
+    fn mount_parts(
+        &mut self,
+        plant: &PlantGeometry,
+        anchors: &crate::animation::sway::Anchors,
+        [axis_nodes, leaf_nodes, flower_indices]: [Vec<usize>; 3],
+        bent: &[usize],
+    ) -> Mounted {
+        let flower_links = anchors.flowers.iter().copied().map(Some).collect();
+        let parts: Vec<(usize, Option<usize>)> = [
+            (axis_nodes, anchors.axes.clone()),
+            (leaf_nodes, anchors.leaves.clone()),
+            (flower_indices, flower_links),
+        ]
+        .into_iter()
+        .flat_map(|(nodes, links)| nodes.into_iter().zip(links))
+        .filter(|(n, _)| !bent.contains(n))
+        .collect();
+        let mut riders: Vec<(usize, usize)> = parts
+            .iter()
+            .filter_map(|&(n, link)| link.map(|l| (n, l)))
+            .collect();
+        let side_joints = self.add_side_joints(plant, anchors, &mut riders);
+        let side_roots: Vec<(usize, Option<usize>)> = anchors
+            .sides
+            .iter()
+            .zip(&side_joints)
+            .map(|(s, joints)| (joints[0], s.parent))
+            .collect();
+        riders.extend(side_roots.iter().filter_map(|&(n, l)| l.map(|l| (n, l))));
+        // What grows from the crown stands on the ground, beside the stem.
+        let grounded = parts
+            .into_iter()
+            .chain(side_roots)
+            .filter(|(_, link)| link.is_none())
+            .map(|(n, _)| n)
+            .collect();
+        Mounted {
+            riders,
+            side_joints,
+            grounded,
+        }
+    }
+
+    /// The stem's joints (holding `riders`) and its skin: the links' joints (index = link),
+    /// then the fixed base's. Returns the joints and `stem.base`.
+    fn skin_stem(
+        &mut self,
+        stem: &mut Node,
+        centres: &[glam::DVec3],
+        riders: &[(usize, usize)],
+    ) -> (Vec<usize>, usize) {
+        let (joints, base) = self.add_stem_joints(centres, riders);
+        stem.skin = Some(self.skins.len());
+        self.skins.push(Skin {
+            name: self.resource_name("stem"),
+            joints: [joints.clone(), vec![base]].concat(),
+            inverse_bind: centres[..joints.len()]
+                .iter()
+                .chain([&centres[0]])
+                .map(|c| glam::Mat4::from_translation(-c.as_vec3()))
+                .collect(),
+        });
+        (joints, base)
+    }
 }
 
 /// Each stem vertex rides on the joint of its frustum; a ring where two frustums meet (within
