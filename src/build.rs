@@ -18,6 +18,7 @@
 //! depend on the thread count.
 
 use crate::animation::fall::{self, FallReport, FallSettings};
+use crate::animation::flutter_contact::FlowerProxies;
 use crate::animation::seasons::{self, SeasonTimes};
 use crate::animation::{bloom, Clip};
 use crate::geometry::bezier::Resolution;
@@ -327,9 +328,10 @@ pub fn plant_scene(
             let started = Instant::now();
             // One result per wind in Beaufort::ALL's order; the first failure (in that order,
             // whatever the thread count) is the one reported.
+            let proxies = FlowerProxies::of(&geometry);
             let falls: Vec<_> = Beaufort::ALL
                 .par_iter()
-                .map(|&wind| fall::simulate(table, &geometry, wind, &settings))
+                .map(|&wind| fall::simulate_sharing(table, &geometry, wind, &settings, &proxies))
                 .collect();
             (falls, started.elapsed().as_secs_f64())
         },

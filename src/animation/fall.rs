@@ -21,6 +21,7 @@
 //! which the clips carry on to their end ([`carry_drift`]); floating petals do not raise the
 //! ground, so they neither pile up nor push each other (two that meet overlap).
 
+use super::flutter_contact::FlowerProxies;
 use super::keyframes::{reduce_with_clearance_at, same_hemisphere, Tolerance};
 use super::sway::{self, PlantSwayError, Sway};
 use super::{Clip, Interpolation, Track, TrackValues};
@@ -382,6 +383,19 @@ pub fn simulate(
     wind_kind: Beaufort,
     settings: &FallSettings,
 ) -> Result<FallResult, FallError> {
+    let proxies = FlowerProxies::of(plant);
+    simulate_sharing(table, plant, wind_kind, settings, &proxies)
+}
+
+/// [`simulate`] with the flower parts' proxies the leaves meet, [`FlowerProxies::of`] `plant`,
+/// worked out once for all its winds (the same bytes as [`simulate`]).
+pub fn simulate_sharing(
+    table: &SpeciesTable,
+    plant: &PlantGeometry,
+    wind_kind: Beaufort,
+    settings: &FallSettings,
+    proxies: &FlowerProxies,
+) -> Result<FallResult, FallError> {
     let started = Instant::now();
     let bodies = shed_bodies(table, plant, settings);
     let clip = clip_name(wind_kind);
@@ -395,7 +409,7 @@ pub fn simulate(
                 clip: clip.clone(),
                 source,
             })?;
-        let mut result = fall_in(table, plant, wind_kind, settings, &bodies, sway)?;
+        let mut result = fall_in(table, plant, wind_kind, settings, &bodies, sway, proxies)?;
         let needed = result.duration() + END_HOLD_S;
         if needed <= horizon {
             // The clips end there: so do the joints' tracks, and the frames held petals are
@@ -423,6 +437,7 @@ fn fall_in(
     settings: &FallSettings,
     bodies: &[ShedBody],
     sway: Sway,
+    proxies: &FlowerProxies,
 ) -> Result<FallResult, FallError> {
     let mut params = settings.step;
     params.aero = aero_model(table);
@@ -453,7 +468,7 @@ fn fall_in(
     // The leaves' flutter against the petals still on their flowers (their releases known now).
     world
         .sway
-        .meet_flowers(table, plant, &world.wind, &petals)
+        .meet_flowers(table, plant, proxies, &world.wind, &petals)
         .map_err(|source| FallError::Sway {
             clip: world.clip.clone(),
             source,

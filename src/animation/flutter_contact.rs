@@ -279,6 +279,23 @@ fn local(indices: &[u32], positions: &[DVec3]) -> Vec<[DVec3; 3]> {
         .collect()
 }
 
+/// Every flower part's proxy as [`flower_proxies`] makes them, in its order: the same in every
+/// wind, so thinned once per plant and shared by its three falls (the thinning, redone in each,
+/// was 4 % of the build's CPU).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FlowerProxies(Vec<(usize, String, Proxy)>);
+
+impl FlowerProxies {
+    /// The proxies of `plant`'s flower parts; none where the plant has no leaf blade to meet
+    /// them (as [`crate::animation::sway::Sway::meet_flowers`] then looks for none).
+    pub fn of(plant: &PlantGeometry) -> FlowerProxies {
+        if plant.leaves.surfaces.get(1).is_none() {
+            return FlowerProxies::default();
+        }
+        FlowerProxies(flower_proxies(plant))
+    }
+}
+
 /// Every flower's parts in the fall clips' shape, by node name: the receptacle, each petal,
 /// each organ part, as proxies (plant frame, at rest). Each shape is thinned once in its own
 /// frame and placed (the petals of a whorl, the organs of every flower share theirs).
@@ -354,10 +371,12 @@ fn flower_proxies(plant: &PlantGeometry) -> Vec<(usize, String, Proxy)> {
 /// Every flower part near enough to some leaf to be met (its proxy sphere within `reach` of
 /// one of `near`, spheres (centre, radius) of where the leaves can go), as an obstacle until
 /// its release among `petals` (a wilting petal until its droop begins; the whole flower's
-/// parts with its first shed member where the whole flower falls).
+/// parts with its first shed member where the whole flower falls). `proxies` are
+/// [`FlowerProxies::of`] `plant`.
 pub fn flower_parts(
     table: &SpeciesTable,
     plant: &PlantGeometry,
+    proxies: &FlowerProxies,
     petals: &[PetalFall],
     near: &[(DVec3, f64)],
 ) -> Vec<FlowerPart> {
@@ -372,9 +391,9 @@ pub fn flower_parts(
             .map(|p| (p.release_s - wilt).max(0.0))
     };
     let whole = table.fall.shedding == Shedding::WholeFlower;
-    flower_proxies(plant)
-        .into_iter()
+    (proxies.0.iter())
         .filter_map(|(k, name, proxy)| {
+            let k = *k;
             let reached = near
                 .iter()
                 .any(|(c, r)| (*c - proxy.centre).length() < r + proxy.radius + proxy.coverage);
@@ -390,11 +409,11 @@ pub fn flower_parts(
             } else {
                 f64::INFINITY
             };
-            let until_s = release(&name).unwrap_or(flower_gone).min(flower_gone);
+            let until_s = release(name).unwrap_or(flower_gone).min(flower_gone);
             Some(FlowerPart {
                 flower: k,
                 clusters: clusters(&proxy.points),
-                proxy,
+                proxy: proxy.clone(),
                 until_s,
             })
         })

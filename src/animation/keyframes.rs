@@ -296,10 +296,24 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
     /// The error bound of `pose` standing for sample k, if within the tolerance.
     fn error(&self, k: usize, (t, r): Pose) -> Option<f64> {
         let tol = &self.tol;
-        let (moved, turned) = (
-            (t - self.translations[k]).length(),
-            r.angle_between(self.rotations[k]),
-        );
+        let moved = (t - self.translations[k]).length();
+        // The turn's bounds from the dot product settle most samples without its arccosine:
+        // turned too far, or far enough that the bound fails and the box's corners judge
+        // (which do not need the angle); the same answers as working the angle out.
+        let (least, most) = turn_bounds(r.dot(self.rotations[k]).abs());
+        if least > tol.rotation_rad {
+            return None;
+        }
+        if most < tol.rotation_rad && moved + least * tol.vertex_reach_m > tol.translation_m {
+            let error = corner_error(
+                tol.vertex_box?,
+                t - self.translations[k],
+                r,
+                self.rotations[k],
+            );
+            return (error <= tol.translation_m).then_some(error);
+        }
+        let turned = r.angle_between(self.rotations[k]);
         if turned > tol.rotation_rad {
             return None;
         }
@@ -434,6 +448,25 @@ impl<F: Fn(f64, DVec3, DQuat) -> bool> Spans<'_, F> {
     }
 }
 
+/// Relative allowance of [`turn_bounds`] for rounding: far above the few ulps by which the
+/// bounds and glam's arccosine may err.
+const TURN_BOUND_ROUNDING: f64 = 1e-6;
+
+/// Bounds (least, most) of the angle between two unit quaternions whose dot product has
+/// magnitude `dot`, as `DQuat::angle_between` works it out (2·acos(dot)), without an
+/// arccosine: with x = acos(dot), 2·sin(x/2) ≤ x ≤ 2·tan(x/2), and 2·sin(x/2) = √(2(1 − dot)),
+/// 2·tan(x/2) = 2·√((1 − dot)/(1 + dot)); each widened by [`TURN_BOUND_ROUNDING`].
+fn turn_bounds(dot: f64) -> (f64, f64) {
+    if dot >= 1.0 {
+        return (0.0, 0.0);
+    }
+    let gap = 1.0 - dot;
+    (
+        2.0 * (2.0 * gap).sqrt() * (1.0 - TURN_BOUND_ROUNDING),
+        4.0 * (gap / (1.0 + dot)).sqrt() * (1.0 + TURN_BOUND_ROUNDING),
+    )
+}
+
 /// The largest length of Δt + (R(r) − R(r_k))·c over the corners c of `bounds`: the largest
 /// error of a vertex in the box when the pose (Δt + t_k, r) stands for (t_k, r_k).
 fn corner_error(bounds: (DVec3, DVec3), dt: DVec3, r: DQuat, r_k: DQuat) -> f64 {
@@ -471,6 +504,96 @@ mod tests {
             .collect();
         same_hemisphere(&mut rot);
         (times, path, rot)
+    }
+
+    /// The error bound as it was worked out before [`turn_bounds`]: the angle first.
+    fn error_by_angle<F>(spans: &Spans<'_, F>, k: usize, (t, r): Pose) -> Option<f64> {
+        let tol = &spans.tol;
+        let moved = (t - spans.translations[k]).length();
+        let turned = r.angle_between(spans.rotations[k]);
+        if turned > tol.rotation_rad {
+            return None;
+        }
+        let bound = moved + turned * tol.vertex_reach_m;
+        let error = if bound <= tol.translation_m {
+            bound
+        } else {
+            let dt = t - spans.translations[k];
+            corner_error(tol.vertex_box?, dt, r, spans.rotations[k])
+        };
+        (error <= tol.translation_m).then_some(error)
+    }
+
+    #[test]
+    fn the_turn_bounds_hold_the_angle() {
+        let mut checked = 0;
+        for e in 0..=180 {
+            // Angles from 1e-9 rad to π, and rotations about several axes.
+            let angle = std::f64::consts::PI * 10f64.powf(-9.0 * e as f64 / 180.0);
+            for axis in [DVec3::X, DVec3::new(0.3, -0.5, 0.8).normalize()] {
+                let (a, b) = (
+                    DQuat::from_rotation_y(0.7),
+                    DQuat::from_axis_angle(axis, angle),
+                );
+                let b = b * a;
+                let (least, most) = turn_bounds(a.dot(b).abs());
+                let turned = a.angle_between(b);
+                assert!(
+                    least <= turned && turned <= most,
+                    "{angle}: {least} {turned} {most}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 362);
+    }
+
+    /// The error bound with the turn's bounds first gives the angle-first answers, bit for
+    /// bit, over wavering poses near and across every limit (box and no box).
+    #[test]
+    fn the_error_is_the_angle_first_error() {
+        let (times, path, rot) = wavering(400);
+        let boxed = Some((DVec3::new(-0.02, -0.01, 0.0), DVec3::new(0.03, 0.01, 0.12)));
+        let (mut some, mut none) = (0, 0);
+        for (reach, vertex_box) in [(0.0, None), (0.12, None), (0.12, boxed), (0.5, boxed)] {
+            let tol = Tolerance {
+                translation_m: 1e-3,
+                rotation_rad: 1f64.to_radians(),
+                vertex_reach_m: reach,
+                vertex_box,
+            };
+            let spans = Spans {
+                times: &times,
+                translations: &path,
+                rotations: &rot,
+                tol,
+                clearance: &[],
+                allowed: |_: f64, _: DVec3, _: DQuat| true,
+            };
+            for k in 0..400usize {
+                // Poses standing for sample k: its neighbours' and ones between.
+                for j in k.saturating_sub(3)..(k + 4).min(400) {
+                    for s in [0.0, 0.01, 0.1, 0.3, 0.5, 1.0] {
+                        let pose = (
+                            path[k].lerp(path[j], s) * (1.0 - 1e-4 * s),
+                            rot[k].slerp(rot[j], s),
+                        );
+                        let (fast, slow) = (spans.error(k, pose), error_by_angle(&spans, k, pose));
+                        assert_eq!(
+                            fast.map(f64::to_bits),
+                            slow.map(f64::to_bits),
+                            "{k} {j} {s}"
+                        );
+                        if fast.is_some() {
+                            some += 1;
+                        } else {
+                            none += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(some > 1000 && none > 1000, "{some} within, {none} beyond");
     }
 
     #[test]

@@ -593,11 +593,13 @@ impl Sway {
 
     /// Simulates again, against the flowers' petals and organs still on them
     /// ([`flutter_contact`]), the flutter of every leaf that can reach one; `wind` is this
-    /// sway's ([`petal_wind`]), `petals` the fall's (their releases).
+    /// sway's ([`petal_wind`]), `petals` the fall's (their releases), `proxies`
+    /// [`flutter_contact::FlowerProxies::of`] `plant`.
     pub fn meet_flowers(
         &mut self,
         table: &SpeciesTable,
         plant: &PlantGeometry,
+        proxies: &flutter_contact::FlowerProxies,
         wind: &Wind,
         petals: &[PetalFall],
     ) -> Result<(), PlantSwayError> {
@@ -609,7 +611,7 @@ impl Sway {
             .iter()
             .map(|l| (l.attach, l.plate.reach + flutter_contact::NEAR_SLACK_M))
             .collect();
-        let parts = flutter_contact::flower_parts(table, plant, petals, &near);
+        let parts = flutter_contact::flower_parts(table, plant, proxies, petals, &near);
         if parts.is_empty() {
             return Ok(());
         }
