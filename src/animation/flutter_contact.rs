@@ -23,6 +23,8 @@ use crate::geometry::plant::PlantGeometry;
 use crate::physics::flutter::Touch;
 use crate::species::{Shedding, SpeciesTable};
 use glam::{DQuat, DVec3};
+use std::collections::HashMap;
+use std::sync::Mutex;
 
 /// Spacing of the proxy points a leaf and a flower part are thinned to, m: fine enough that a
 /// leaf stops within about twice this of a petal (c_leaf + c_part), coarse enough that a leaf
@@ -279,11 +281,15 @@ fn local(indices: &[u32], positions: &[DVec3]) -> Vec<[DVec3; 3]> {
         .collect()
 }
 
-/// Every flower part's proxy as [`flower_proxies`] makes them, in its order: the same in every
-/// wind, so thinned once per plant and shared by its three falls (the thinning, redone in each,
-/// was 4 % of the build's CPU).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FlowerProxies(Vec<(usize, String, Proxy)>);
+/// Every flower part's proxy as [`flower_proxies`] makes them, in its order, and the leaf
+/// blades' as they are asked for: the same in every wind, so thinned once per plant and shared
+/// by its three falls (the thinning, redone in each, was 4 % of the build's CPU).
+#[derive(Debug, Default)]
+pub struct FlowerProxies {
+    parts: Vec<(usize, String, Proxy)>,
+    /// The leaf blade's proxy in a leaf's own frame, by the bits of the leaf's scale.
+    blades: Mutex<HashMap<u64, Proxy>>,
+}
 
 impl FlowerProxies {
     /// The proxies of `plant`'s flower parts; none where the plant has no leaf blade to meet
@@ -292,7 +298,27 @@ impl FlowerProxies {
         if plant.leaves.surfaces.get(1).is_none() {
             return FlowerProxies::default();
         }
-        FlowerProxies(flower_proxies(plant))
+        FlowerProxies {
+            parts: flower_proxies(plant),
+            blades: Mutex::default(),
+        }
+    }
+
+    /// The blade's proxy for a leaf drawn at `scale`: `thin()` the first time it is asked
+    /// for (a function of the scale alone, so whichever wind thins it first, the same points).
+    pub fn blade(&self, scale: f64, thin: impl FnOnce() -> Proxy) -> Proxy {
+        let key = scale.to_bits();
+        let known = self.blades.lock().map(|b| b.get(&key).cloned());
+        if let Ok(Some(proxy)) = known {
+            return proxy;
+        }
+        // Thinned outside the lock: another wind may thin the same blade meanwhile (the same
+        // points), which costs less than holding every other wind up.
+        let proxy = thin();
+        if let Ok(mut blades) = self.blades.lock() {
+            blades.entry(key).or_insert_with(|| proxy.clone());
+        }
+        proxy
     }
 }
 
@@ -391,7 +417,7 @@ pub fn flower_parts(
             .map(|p| (p.release_s - wilt).max(0.0))
     };
     let whole = table.fall.shedding == Shedding::WholeFlower;
-    (proxies.0.iter())
+    (proxies.parts.iter())
         .filter_map(|(k, name, proxy)| {
             let k = *k;
             let reached = near

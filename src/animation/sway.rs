@@ -18,7 +18,7 @@
 
 use super::fall::PetalFall;
 use super::flutter_contact;
-use super::keyframes::{reduce, same_hemisphere, Tolerance};
+use super::keyframes::{reduce_with_clearance, same_hemisphere, Tolerance};
 use super::{Interpolation, Track, TrackValues};
 use crate::geometry::plant::{AxisRef, Placement, PlantGeometry};
 use crate::geometry::Surface;
@@ -649,14 +649,11 @@ impl Sway {
         let link_sweeps: HashMap<usize, flutter_contact::Sweep> = (links.iter())
             .map(|(&j, l)| (j, flutter_contact::Sweep::of(l, self.rest_joint(j))))
             .collect();
-        // Thinned once per leaf size (a leaf's frame is at unit scale).
-        let mut blades: HashMap<u64, flutter_contact::Proxy> = HashMap::default();
+        // Thinned once per leaf size (a leaf's frame is at unit scale) for every wind.
         let mut met = Vec::new();
         for i in candidates {
             let place = &plant.leaves.placements[i];
-            let local = blades
-                .entry(place.scale.to_bits())
-                .or_insert_with(|| leaf_blade_proxy(blade, place.scale));
+            let local = proxies.blade(place.scale, || leaf_blade_proxy(blade, place.scale));
             let proxy = local.placed(|p| place.apply(p), place.scale);
             let drawn = Drawn {
                 flowers: &flowers,
@@ -1149,7 +1146,10 @@ fn reduced(
         vertex_box,
     };
     let fixed = vec![DVec3::ZERO; local.len()];
-    let kept = reduce(times, &fixed, &local, tol, |_, _| true);
+    // Every pose is allowed: an endless clearance says so without the reducer working out the
+    // poses half-way between samples to ask (the keys `reduce` with `|_, _| true` keeps).
+    let clear = vec![f64::INFINITY; local.len()];
+    let kept = reduce_with_clearance(times, &fixed, &local, tol, &clear, |_, _| true);
     let read = kept
         .rotations
         .iter()
