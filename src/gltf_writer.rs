@@ -1323,19 +1323,23 @@ fn unit_i16_quaternion(q: [f32; 4]) -> [f32; 4] {
     let options: [[i32; 3]; 4] =
         rounded.map(|r| [-1, 0, 1].map(|d| (r as i32 + d).clamp(-32767, 32767)));
     let squares = options.map(|o| o.map(|v| (v as f64 / 32767.0).powi(2)));
-    let length_error = |d: [usize; 4]| {
-        let sum: f64 = (0..4).map(|k| squares[k][d[k]]).sum();
-        (sum.sqrt() - 1.0).abs()
-    };
-    let (mut best, mut best_error) = ([1; 4], length_error([1; 4]));
-    for nudge in 0..81 {
-        let d = [nudge % 3, nudge / 3 % 3, nudge / 9 % 3, nudge / 27];
-        let error = length_error(d);
+    // Combination n nudges component k by the k-th base-3 digit of n. Every length is summed
+    // in component order (((x² + y²) + z²) + w², the partial sums shared), all 81 errors worked
+    // out side by side, then the first least taken, [1; 4] (no nudge) on a tie.
+    let mut errors = [0.0f64; 81];
+    for (n, error) in errors.iter_mut().enumerate() {
+        let [a, b, c, d] = [n % 3, n / 3 % 3, n / 9 % 3, n / 27];
+        let sum = ((squares[0][a] + squares[1][b]) + squares[2][c]) + squares[3][d];
+        *error = (sum.sqrt() - 1.0).abs();
+    }
+    let (mut best, mut best_error) = (40, errors[40]);
+    for (n, &error) in errors.iter().enumerate() {
         if error < best_error {
-            (best, best_error) = (d, error);
+            (best, best_error) = (n, error);
         }
     }
-    [0, 1, 2, 3].map(|k| options[k][best[k]] as f32 / 32767.0)
+    let digits = [best % 3, best / 3 % 3, best / 9 % 3, best / 27];
+    [0, 1, 2, 3].map(|k| options[k][digits[k]] as f32 / 32767.0)
 }
 
 /// A track has keys, and one value (or one group of weights) per key.
@@ -1417,6 +1421,62 @@ mod tests {
     use crate::animation::{Clip, Interpolation, Track};
     use crate::geometry::Surface;
     use crate::scene::{Material, Mesh, MorphTarget, Node};
+
+    /// [`unit_i16_quaternion`] as it was first written: each combination's length summed
+    /// by an iterator, the best kept as they come.
+    fn unit_i16_quaternion_one_by_one(q: [f32; 4]) -> [f32; 4] {
+        let rounded = q.map(quantise_i16);
+        let options: [[i32; 3]; 4] =
+            rounded.map(|r| [-1, 0, 1].map(|d| (r as i32 + d).clamp(-32767, 32767)));
+        let squares = options.map(|o| o.map(|v| (v as f64 / 32767.0).powi(2)));
+        let length_error = |d: [usize; 4]| {
+            let sum: f64 = (0..4).map(|k| squares[k][d[k]]).sum();
+            (sum.sqrt() - 1.0).abs()
+        };
+        let (mut best, mut best_error) = ([1; 4], length_error([1; 4]));
+        for nudge in 0..81 {
+            let d = [nudge % 3, nudge / 3 % 3, nudge / 9 % 3, nudge / 27];
+            let error = length_error(d);
+            if error < best_error {
+                (best, best_error) = (d, error);
+            }
+        }
+        [0, 1, 2, 3].map(|k| options[k][best[k]] as f32 / 32767.0)
+    }
+
+    /// The side-by-side search picks what the one-by-one search picks, bit for bit, over
+    /// random rotations, the axes and the edges of the range (ties included).
+    #[test]
+    fn the_i16_rounding_search_is_the_one_by_one_search() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        let mut quaternions: Vec<[f32; 4]> = vec![
+            [0.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0, 0.0],
+            [0.5, 0.5, 0.5, 0.5],
+            [0.5, -0.5, 0.5, -0.5],
+            [
+                std::f32::consts::FRAC_1_SQRT_2,
+                0.0,
+                0.0,
+                std::f32::consts::FRAC_1_SQRT_2,
+            ],
+        ];
+        for _ in 0..200_000 {
+            let q = glam::Quat::from_xyzw(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            );
+            quaternions.push(q.normalize().to_array());
+        }
+        for q in quaternions {
+            let (fast, slow) = (unit_i16_quaternion(q), unit_i16_quaternion_one_by_one(q));
+            assert_eq!(fast.map(f32::to_bits), slow.map(f32::to_bits), "{q:?}");
+        }
+    }
 
     /// One triangle with one morph target under a root node, and a clip that moves and morphs.
     fn scene() -> Scene {
