@@ -38,9 +38,11 @@ pub fn blend(keys: &[Surface], weights: [f64; 2]) -> Vec<DVec3> {
 }
 
 fn triangles(indices: &[u32], positions: &[DVec3], place: &Placement) -> Vec<[DVec3; 3]> {
+    // Each vertex placed once, not once per triangle it is a corner of (about six).
+    let placed: Vec<DVec3> = positions.iter().map(|&p| place.apply(p)).collect();
     indices
         .chunks_exact(3)
-        .map(|t| [0, 1, 2].map(|k| place.apply(positions[t[k] as usize])))
+        .map(|t| [0, 1, 2].map(|k| placed[t[k] as usize]))
         .collect()
 }
 
@@ -54,12 +56,22 @@ pub fn posed_petals(
     let schedules = bloom::schedules(table);
     for whorl in &plant.whorls {
         let keys = &whorl.set.surfaces;
+        // The petals of a whorl at the same weights (no lag between them, or all open) share
+        // one blend.
+        let mut blended: Option<([f64; 2], Vec<DVec3>)> = None;
         for (i, place) in whorl.set.placements.iter().enumerate() {
-            let positions = blend(keys, schedules[whorl.index][i].weights(t));
+            let weights = schedules[whorl.index][i].weights(t);
+            let positions = match blended.take() {
+                Some((w, positions)) if w.map(f64::to_bits) == weights.map(f64::to_bits) => {
+                    positions
+                }
+                _ => blend(keys, weights),
+            };
             let organ = PosedOrgan {
                 name: place.name.clone(),
                 triangles: triangles(&keys[0].indices, &positions, place),
             };
+            blended = Some((weights, positions));
             out.push(((whorl.index, i), organ));
         }
     }
