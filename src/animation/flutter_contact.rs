@@ -23,6 +23,8 @@ use crate::geometry::plant::PlantGeometry;
 use crate::physics::flutter::Touch;
 use crate::species::{Shedding, SpeciesTable};
 use glam::{DQuat, DVec3};
+use std::collections::HashMap;
+use std::sync::Mutex;
 
 /// Spacing of the proxy points a leaf and a flower part are thinned to, m: fine enough that a
 /// leaf stops within about twice this of a petal (c_leaf + c_part), coarse enough that a leaf
@@ -279,6 +281,47 @@ fn local(indices: &[u32], positions: &[DVec3]) -> Vec<[DVec3; 3]> {
         .collect()
 }
 
+/// Every flower part's proxy as [`flower_proxies`] makes them, in its order, and the leaf
+/// blades' as they are asked for: the same in every wind, so thinned once per plant and shared
+/// by its three falls (the thinning, redone in each, was 4 % of the build's CPU).
+#[derive(Debug, Default)]
+pub struct FlowerProxies {
+    parts: Vec<(usize, String, Proxy)>,
+    /// The leaf blade's proxy in a leaf's own frame, by the bits of the leaf's scale.
+    blades: Mutex<HashMap<u64, Proxy>>,
+}
+
+impl FlowerProxies {
+    /// The proxies of `plant`'s flower parts; none where the plant has no leaf blade to meet
+    /// them (as [`crate::animation::sway::Sway::meet_flowers`] then looks for none).
+    pub fn of(plant: &PlantGeometry) -> FlowerProxies {
+        if plant.leaves.surfaces.get(1).is_none() {
+            return FlowerProxies::default();
+        }
+        FlowerProxies {
+            parts: flower_proxies(plant),
+            blades: Mutex::default(),
+        }
+    }
+
+    /// The blade's proxy for a leaf drawn at `scale`: `thin()` the first time it is asked
+    /// for (a function of the scale alone, so whichever wind thins it first, the same points).
+    pub fn blade(&self, scale: f64, thin: impl FnOnce() -> Proxy) -> Proxy {
+        let key = scale.to_bits();
+        let known = self.blades.lock().map(|b| b.get(&key).cloned());
+        if let Ok(Some(proxy)) = known {
+            return proxy;
+        }
+        // Thinned outside the lock: another wind may thin the same blade meanwhile (the same
+        // points), which costs less than holding every other wind up.
+        let proxy = thin();
+        if let Ok(mut blades) = self.blades.lock() {
+            blades.entry(key).or_insert_with(|| proxy.clone());
+        }
+        proxy
+    }
+}
+
 /// Every flower's parts in the fall clips' shape, by node name: the receptacle, each petal,
 /// each organ part, as proxies (plant frame, at rest). Each shape is thinned once in its own
 /// frame and placed (the petals of a whorl, the organs of every flower share theirs).
@@ -354,10 +397,12 @@ fn flower_proxies(plant: &PlantGeometry) -> Vec<(usize, String, Proxy)> {
 /// Every flower part near enough to some leaf to be met (its proxy sphere within `reach` of
 /// one of `near`, spheres (centre, radius) of where the leaves can go), as an obstacle until
 /// its release among `petals` (a wilting petal until its droop begins; the whole flower's
-/// parts with its first shed member where the whole flower falls).
+/// parts with its first shed member where the whole flower falls). `proxies` are
+/// [`FlowerProxies::of`] `plant`.
 pub fn flower_parts(
     table: &SpeciesTable,
     plant: &PlantGeometry,
+    proxies: &FlowerProxies,
     petals: &[PetalFall],
     near: &[(DVec3, f64)],
 ) -> Vec<FlowerPart> {
@@ -372,9 +417,9 @@ pub fn flower_parts(
             .map(|p| (p.release_s - wilt).max(0.0))
     };
     let whole = table.fall.shedding == Shedding::WholeFlower;
-    flower_proxies(plant)
-        .into_iter()
+    (proxies.parts.iter())
         .filter_map(|(k, name, proxy)| {
+            let k = *k;
             let reached = near
                 .iter()
                 .any(|(c, r)| (*c - proxy.centre).length() < r + proxy.radius + proxy.coverage);
@@ -390,11 +435,11 @@ pub fn flower_parts(
             } else {
                 f64::INFINITY
             };
-            let until_s = release(&name).unwrap_or(flower_gone).min(flower_gone);
+            let until_s = release(name).unwrap_or(flower_gone).min(flower_gone);
             Some(FlowerPart {
                 flower: k,
                 clusters: clusters(&proxy.points),
-                proxy,
+                proxy: proxy.clone(),
                 until_s,
             })
         })
