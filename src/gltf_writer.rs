@@ -24,6 +24,7 @@ type Attributes =
     BTreeMap<json::validation::Checked<json::mesh::Semantic>, json::Index<json::Accessor>>;
 
 mod compress;
+mod weld;
 pub use compress::ViewRole;
 
 /// Why a scene could not be written. The writer refuses rather than write a file a validator
@@ -830,6 +831,8 @@ impl Writer {
 
     fn write_meshes(&mut self, scene: &Scene) -> Result<(), WriteError> {
         for (m, mesh) in scene.meshes.iter().enumerate() {
+            let welded = weld::welded(mesh);
+            let mesh = welded.as_ref().unwrap_or(mesh);
             // Accessors in a fixed order (attributes, indices, targets): the bytes depend on it.
             let attributes = self.vertex_attributes(scene, mesh)?;
             let indices = self.triangle_indices(mesh)?;
@@ -1256,6 +1259,8 @@ fn omit_defaults(root: &mut serde_json::Value) {
 /// factors, accessor bounds, which the validator still finds equal to the data). Numbers that
 /// are not an f32 (integers, f64 extras) are left as they are.
 fn shortest_f32_numbers(value: &mut serde_json::Value) {
+    /// Below this every integer is an f32 (2^24).
+    const WHOLE_F32_LIMIT: f64 = 16_777_216.0;
     match value {
         serde_json::Value::Number(n) if n.is_f64() => {
             let x = n.as_f64().expect("an f64 number");
@@ -1263,7 +1268,15 @@ fn shortest_f32_numbers(value: &mut serde_json::Value) {
             if single as f64 == x && single.is_finite() {
                 // Rust prints an f32 as the shortest decimal that parses back to it.
                 let shortest: f64 = single.to_string().parse().expect("a printed f32 parses");
-                if let Some(n) = serde_json::Number::from_f64(shortest) {
+                // A whole number as an integer (`1`, not `1.0`): JSON has one number type, and
+                // every f32 of magnitude under 2^24 with no fraction is exactly that integer.
+                // Not -0.0, whose sign an integer cannot carry.
+                let whole = shortest.fract() == 0.0
+                    && shortest.abs() < WHOLE_F32_LIMIT
+                    && !(shortest == 0.0 && shortest.is_sign_negative());
+                if whole {
+                    *value = serde_json::Value::Number((shortest as i64).into());
+                } else if let Some(n) = serde_json::Number::from_f64(shortest) {
                     *value = serde_json::Value::Number(n);
                 }
             }
@@ -1691,16 +1704,29 @@ mod tests {
 
     #[test]
     fn floats_are_written_as_their_shortest_f32_decimal_and_read_back_exactly() {
-        let mut s = scene();
-        s.nodes[1].translation = Vec3::new(0.007, -1.0 / 3.0, 12.5);
-        let glb = to_glb(&s).unwrap();
-        let length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-        let text = std::str::from_utf8(&glb[20..20 + length]).unwrap();
-        assert!(text.contains("[0.007,-0.33333334,12.5]"), "{text}");
-        assert!(!text.contains("0.007000000"), "{text}");
-        let asset = crate::gltf_reader::from_bytes(&glb, std::path::Path::new("test.glb")).unwrap();
-        let root = asset.nodes.iter().find(|n| n.name == "root").unwrap();
-        assert_eq!(root.translation, s.nodes[1].translation);
+        for (translation, written) in [
+            (
+                Vec3::new(0.007, -1.0 / 3.0, 12.5),
+                "[0.007,-0.33333334,12.5]",
+            ),
+            // Whole numbers as integers, but -0.0 keeps its sign.
+            (Vec3::new(1.0, -0.0, -2.0), "[1,-0.0,-2]"),
+        ] {
+            let mut s = scene();
+            s.nodes[1].translation = translation;
+            let glb = to_glb(&s).unwrap();
+            let length = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+            let text = std::str::from_utf8(&glb[20..20 + length]).unwrap();
+            assert!(text.contains(written), "{text}");
+            assert!(!text.contains("0.007000000"), "{text}");
+            let asset =
+                crate::gltf_reader::from_bytes(&glb, std::path::Path::new("test.glb")).unwrap();
+            let root = asset.nodes.iter().find(|n| n.name == "root").unwrap();
+            assert_eq!(
+                root.translation.to_array().map(f32::to_bits),
+                translation.to_array().map(f32::to_bits)
+            );
+        }
     }
 
     #[test]

@@ -355,10 +355,18 @@ fn a_built_peltate_lotus_validates_and_its_leaves_follow_the_patches() {
     // the first two the mature and senescent deltas.
     let node = asset.node("leaf.0.spring").unwrap();
     let prim = &asset.meshes[asset.nodes[node].mesh.unwrap()].primitives[0];
-    assert_eq!(prim.positions.len(), want[0].positions.len());
+    // Compared at every triangle corner: the writer writes a vertex that repeats another in
+    // every value (the ring seams) once.
+    assert_eq!(prim.indices.len(), want[0].indices.len());
+    assert!(
+        prim.positions.len() < want[0].positions.len(),
+        "the ring seams' vertices written once"
+    );
     let mut checked = 0;
     for (k, key) in want.iter().enumerate() {
-        for (v, w) in key.positions.iter().enumerate() {
+        let wanted = corners(&key.positions, &key.indices);
+        for (corner, (&v, w)) in prim.indices.iter().zip(&wanted).enumerate() {
+            let v = v as usize;
             let young = prim.positions[v] + prim.targets[2].0[v];
             let got = if k == 0 {
                 young
@@ -367,10 +375,10 @@ fn a_built_peltate_lotus_validates_and_its_leaves_follow_the_patches() {
             };
             assert!(
                 (got - *w).length() < 1e-6,
-                "key {k} vertex {v}: {got:?} vs {w:?}"
+                "key {k} corner {corner}: {got:?} vs {w:?}"
             );
             checked += 1;
         }
     }
-    assert_eq!(checked, 3 * want[0].positions.len());
+    assert_eq!(checked, 3 * want[0].indices.len());
 }

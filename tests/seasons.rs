@@ -66,7 +66,8 @@ fn sampled_seasons_match_the_control_point_model_and_show_the_right_stage() {
                 let s = ((t - times.mature) / (times.senescent - times.mature)).clamp(0.0, 1.0);
                 lerp(&keys[1], &keys[2], s)
             };
-            let want = plant::leaf_surface(&table.leaves, &grid, res).positions;
+            let surface = plant::leaf_surface(&table.leaves, &grid, res);
+            let want = corners(&surface.positions, &surface.indices);
             let stage = times.stage_at(t);
             for leaf in 0..table.leaves.items.len() {
                 for (s, st) in STAGES.iter().enumerate() {
@@ -85,7 +86,8 @@ fn sampled_seasons_match_the_control_point_model_and_show_the_right_stage() {
                         asset.materials[material].name,
                         format!("{name}.leaf.{}", st.name)
                     );
-                    let got = morphed_local(&asset, &pose, node);
+                    let drawn = &asset.meshes[asset.nodes[node].mesh.unwrap()].primitives[0];
+                    let got = corners(&morphed_local(&asset, &pose, node), &drawn.indices);
                     assert_eq!(got.len(), want.len(), "{name} leaf.{leaf}");
                     for (g, w) in got.iter().zip(&want) {
                         // Shown: the model's shape; hidden: every vertex on the leaf's origin.

@@ -209,6 +209,12 @@ pub fn validate(files: &[PathBuf]) -> Vec<Report> {
         .collect()
 }
 
+/// `values` at each triangle corner of `indices`, in order: what a mesh draws, whichever
+/// vertices it repeats or writes once (the writer writes a vertex repeated in every value once).
+pub fn corners<T: Copy>(values: &[T], indices: &[u32]) -> Vec<T> {
+    indices.iter().map(|&i| values[i as usize]).collect()
+}
+
 /// Morphed positions of node i's mesh in the mesh's own frame (glTF: base + Σ wₖ·Δₖ).
 pub fn morphed_local(
     asset: &florigen::gltf_reader::Asset,
