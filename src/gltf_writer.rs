@@ -1610,8 +1610,13 @@ mod tests {
             .as_u64()
             .unwrap() as usize;
         let accessor = &json["accessors"][position];
-        assert_eq!(accessor["min"], serde_json::json!([0.0, 0.0, 0.0]));
-        assert_eq!(accessor["max"], serde_json::json!([1.0, 1.0, 0.0]));
+        // As numbers (whole ones are written as integers).
+        let bound = |key: &str| -> Vec<f64> {
+            let values = accessor[key].as_array().unwrap();
+            values.iter().map(|v| v.as_f64().unwrap()).collect()
+        };
+        assert_eq!(bound("min"), [0.0, 0.0, 0.0]);
+        assert_eq!(bound("max"), [1.0, 1.0, 0.0]);
     }
 
     #[test]
