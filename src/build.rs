@@ -383,7 +383,9 @@ pub fn plant_scene(
     let reports = falls.iter().map(fall::report).collect();
     scene.clips = clips;
     let scene = timings
-        .time("layout", || config.layout.apply(scene))
+        .time("layout", || {
+            config.layout.apply(crate::weld::weld_meshes(scene))
+        })
         .map_err(|e| GeometryError {
             field: "--layout".into(),
             message: e.to_string(),

@@ -24,7 +24,6 @@ type Attributes =
     BTreeMap<json::validation::Checked<json::mesh::Semantic>, json::Index<json::Accessor>>;
 
 mod compress;
-mod weld;
 pub use compress::ViewRole;
 
 /// Why a scene could not be written. The writer refuses rather than write a file a validator
@@ -831,8 +830,6 @@ impl Writer {
 
     fn write_meshes(&mut self, scene: &Scene) -> Result<(), WriteError> {
         for (m, mesh) in scene.meshes.iter().enumerate() {
-            let welded = weld::welded(mesh);
-            let mesh = welded.as_ref().unwrap_or(mesh);
             // Accessors in a fixed order (attributes, indices, targets): the bytes depend on it.
             let attributes = self.vertex_attributes(scene, mesh)?;
             let indices = self.triangle_indices(mesh)?;

@@ -30,3 +30,4 @@ pub mod scene;
 pub mod species;
 pub mod texture;
 pub mod view;
+pub mod weld;

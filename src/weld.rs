@@ -5,10 +5,22 @@
 //! targets and tangent); written apart they only cost bytes, since a client draws and morphs
 //! the two copies alike. The comparison is of the f32 bits, so nothing a client reads changes:
 //! the same triangles with the same corner values. The scene itself keeps its vertices (the
-//! physics and the tests' tessellations number them so).
+//! physics and the tests' tessellations number them so): a build welds the composed scene's
+//! meshes just before laying them out, so that the skinned layout's merged meshes, and the
+//! vertex ranges it lists per part, are made of the welded meshes.
 
-use crate::scene::{Mesh, MorphTarget, VertexSkin};
+use crate::scene::{Mesh, MorphTarget, Scene, VertexSkin};
 use std::collections::HashMap;
+
+/// `scene` with every mesh [`welded`].
+pub fn weld_meshes(mut scene: Scene) -> Scene {
+    for mesh in &mut scene.meshes {
+        if let Some(welded) = welded(mesh) {
+            *mesh = welded;
+        }
+    }
+    scene
+}
 
 /// `mesh` with each vertex that repeats an earlier one (see the module note) left out and its
 /// corners moved to the first, the others in their order; `None` if no vertex repeats.
