@@ -736,6 +736,35 @@ pub fn excluded_at_rest(
 mod tests {
     use super::*;
 
+    /// One plant's proxies shared by its three winds (in the build's order and backwards,
+    /// so every wind meets blades another wind thinned first) give what each wind thinning its
+    /// own gives: the gardenia, whose leaves meet its flowers (36 near one, 4 touching).
+    #[test]
+    fn proxies_shared_by_the_winds_give_the_same_falls() {
+        use crate::animation::fall::{self, FallSettings};
+        use crate::physics::Beaufort;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("species/gardenia.json");
+        let table = crate::species::load(&path).unwrap();
+        let plant = crate::geometry::plant::grow(&table, Default::default());
+        let settings = FallSettings::default();
+        let drawn = |r: &fall::FallResult| format!("{:?}", (&r.petals, &r.sway));
+        let own: Vec<String> = (Beaufort::ALL.iter())
+            .map(|&w| drawn(&fall::simulate(&table, &plant, w, &settings).unwrap()))
+            .collect();
+        for order in [[0, 1, 2], [2, 1, 0]] {
+            let shared = FlowerProxies::of(&plant);
+            for k in order {
+                let wind = Beaufort::ALL[k];
+                let result = fall::simulate_sharing(&table, &plant, wind, &settings, &shared);
+                assert!(
+                    drawn(&result.unwrap()) == own[k],
+                    "{wind:?} after {order:?}"
+                );
+            }
+            assert!(!shared.parts.is_empty() && !shared.blades.lock().unwrap().is_empty());
+        }
+    }
+
     /// [`Proxy::of`] the plain way: every point tried against every other.
     fn proxy_by_every_point(triangles: &[[DVec3; 3]], spacing: f64) -> (Vec<DVec3>, f64) {
         let mut points: Vec<DVec3> = Vec::new();

@@ -505,7 +505,8 @@ impl Sweep {
             .iter()
             .map(|t| (*t, Bounds::of(*t)))
             .collect();
-        triangles.sort_by(|x, y| x.1.min.x.total_cmp(&y.1.min.x));
+        // Unstable: the order among equal ends does not change whether two organs cross.
+        triangles.sort_unstable_by(|x, y| x.1.min.x.total_cmp(&y.1.min.x));
         let widest = triangles
             .iter()
             .map(|(_, b)| b.max.x - b.min.x)
