@@ -488,33 +488,113 @@ pub fn contact(a: &PosedOrgan, b: &PosedOrgan) -> Option<DVec3> {
     None
 }
 
-/// One organ's triangles with their boxes, sorted by the boxes' low x, for testing it against
-/// many others: the same answer as [`organs_intersect`] (a pair of triangles whose boxes
-/// overlap and that intersect), without boxing and sorting both organs again for every pair.
+/// One organ's triangles with their boxes, binned on a grid, for testing it against many
+/// others: the same answer as [`organs_intersect`] (a pair of triangles whose boxes overlap and
+/// that intersect), without boxing both organs again for every pair, and with a triangle
+/// tested only against the other's triangles in the grid cells its box meets. An x-sweep
+/// (sorted by low x) did the same, but on a finely drawn petal (`--resolution-u 256`) the slab
+/// of triangles within a triangle's x-range is a whole column of the petal.
 struct Sweep {
     bounds: Bounds,
     triangles: Vec<([DVec3; 3], Bounds)>,
-    /// The widest triangle box along x.
-    widest: f64,
+    grid: TriangleGrid,
+}
+
+/// Triangle indices binned on a uniform grid over their box: each in every cell its box meets,
+/// so two triangles whose boxes overlap share a cell (the one holding a common point).
+struct TriangleGrid {
+    origin: DVec3,
+    /// Edge of a cell, m.
+    cell: f64,
+    dims: [usize; 3],
+    cells: Vec<Vec<u32>>,
+}
+
+/// Grid cells per triangle at most: bounds the grid's memory on a thin organ, whose box holds
+/// far more cells of a triangle's size than it has triangles.
+const CELLS_PER_TRIANGLE: f64 = 4.0;
+
+impl TriangleGrid {
+    fn of(bounds: &Bounds, boxes: &[Bounds]) -> TriangleGrid {
+        let extent = (bounds.max - bounds.min).max(DVec3::ZERO);
+        let mean_box = boxes
+            .iter()
+            .map(|b| (b.max - b.min).max_element())
+            .sum::<f64>()
+            / boxes.len().max(1) as f64;
+        // About two triangles across a cell, coarser where that would be too many cells.
+        let mut cell = (2.0 * mean_box).max(f64::MIN_POSITIVE);
+        let budget = CELLS_PER_TRIANGLE * boxes.len().max(1) as f64;
+        let cells_at = |cell: f64| ((extent / cell).floor() + DVec3::ONE).element_product();
+        while cells_at(cell) > budget {
+            cell *= 1.5;
+        }
+        let dims = ((extent / cell).floor() + DVec3::ONE)
+            .to_array()
+            .map(|d| d as usize);
+        let mut grid = TriangleGrid {
+            origin: bounds.min,
+            cell,
+            dims,
+            cells: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
+        };
+        for (k, b) in boxes.iter().enumerate() {
+            grid.for_cells(b, |c| c.push(k as u32));
+        }
+        grid
+    }
+
+    /// The cells `b` meets (clamped to the grid), as index ranges per axis.
+    fn range(&self, b: &Bounds) -> [std::ops::RangeInclusive<usize>; 3] {
+        let index = |p: DVec3, axis: usize| {
+            let i = ((p[axis] - self.origin[axis]) / self.cell).floor();
+            (i.max(0.0) as usize).min(self.dims[axis] - 1)
+        };
+        [0, 1, 2].map(|axis| index(b.min, axis)..=index(b.max, axis))
+    }
+
+    fn for_cells(&mut self, b: &Bounds, mut f: impl FnMut(&mut Vec<u32>)) {
+        let [xs, ys, zs] = self.range(b);
+        for z in zs {
+            for y in ys.clone() {
+                for x in xs.clone() {
+                    let i = (z * self.dims[1] + y) * self.dims[0] + x;
+                    f(&mut self.cells[i]);
+                }
+            }
+        }
+    }
+
+    /// Does any triangle in a cell `b` meets satisfy `hit`?
+    fn any_near(&self, b: &Bounds, mut hit: impl FnMut(u32) -> bool) -> bool {
+        let [xs, ys, zs] = self.range(b);
+        for z in zs {
+            for y in ys.clone() {
+                for x in xs.clone() {
+                    let i = (z * self.dims[1] + y) * self.dims[0] + x;
+                    if self.cells[i].iter().any(|&k| hit(k)) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
 }
 
 impl Sweep {
     fn of(organ: &PosedOrgan) -> Sweep {
-        let mut triangles: Vec<([DVec3; 3], Bounds)> = organ
+        let triangles: Vec<([DVec3; 3], Bounds)> = organ
             .triangles
             .iter()
             .map(|t| (*t, Bounds::of(*t)))
             .collect();
-        // Unstable: the order among equal ends does not change whether two organs cross.
-        triangles.sort_unstable_by(|x, y| x.1.min.x.total_cmp(&y.1.min.x));
-        let widest = triangles
-            .iter()
-            .map(|(_, b)| b.max.x - b.min.x)
-            .fold(0.0, f64::max);
+        let bounds = Bounds::of(organ.triangles.iter().flatten().copied());
+        let boxes: Vec<Bounds> = triangles.iter().map(|(_, b)| *b).collect();
         Sweep {
-            bounds: Bounds::of(organ.triangles.iter().flatten().copied()),
+            grid: TriangleGrid::of(&bounds, &boxes),
+            bounds,
             triangles,
-            widest,
         }
     }
 
@@ -523,23 +603,15 @@ impl Sweep {
         if !self.bounds.overlaps(&other.bounds) {
             return false;
         }
-        let list = &other.triangles;
-        for (ta, bta) in self
-            .triangles
+        self.triangles
             .iter()
             .filter(|(_, b)| b.overlaps(&other.bounds))
-        {
-            let start = list.partition_point(|(_, bt)| bt.min.x < bta.min.x - other.widest);
-            for (tb, btb) in &list[start..] {
-                if btb.min.x > bta.max.x {
-                    break;
-                }
-                if bta.overlaps(btb) && triangles_intersect(ta, tb) {
-                    return true;
-                }
-            }
-        }
-        false
+            .any(|(ta, bta)| {
+                other.grid.any_near(bta, |k| {
+                    let (tb, btb) = &other.triangles[k as usize];
+                    bta.overlaps(btb) && triangles_intersect(ta, tb)
+                })
+            })
     }
 }
 
@@ -589,7 +661,7 @@ mod tests {
     }
 
     #[test]
-    fn the_sorted_sweep_answers_as_the_pairwise_test() {
+    fn the_gridded_sweep_answers_as_the_pairwise_test() {
         let (mut crossing, mut apart) = (0, 0);
         for name in ["lotus", "gardenia", "orchid"] {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
