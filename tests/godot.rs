@@ -52,10 +52,9 @@ struct GodotRun {
     results: BTreeMap<String, Value>,
     import_s: f64,
     check_s: f64,
-    _project: tempfile::TempDir,
 }
 
-/// Imports every built plant into one temporary Godot project (once per test run) and runs
+/// Imports every built plant into one Godot project (once per test run) and runs
 /// check.gd there; None when Godot cannot run on this machine (and this is not CI).
 fn godot() -> Option<&'static GodotRun> {
     static RUN: OnceLock<Option<GodotRun>> = OnceLock::new();
@@ -115,20 +114,24 @@ fn installed(program: &str) -> bool {
 
 fn run_godot() -> GodotRun {
     // A folder whose name does not start with a dot: both times we saw the editor hang on its
-    // first exit were in hidden folders (a hang is handled anyway, see `import`).
-    let project = tempfile::Builder::new()
-        .prefix("florigen-godot-")
-        .tempdir()
-        .expect("temp dir");
-    copy_dir(&repo().join("tools/godot"), project.path());
+    // first exit were in hidden folders (a hang is handled anyway, see `import`). One fixed
+    // folder in the target's own temporary directory, emptied at each run: the run lives in a
+    // static, which is never dropped, so a temporary directory was left behind by every run
+    // (1.2 GB each with Godot's import cache).
+    let project = Path::new(env!("CARGO_TARGET_TMPDIR")).join("godot-project");
+    if project.exists() {
+        std::fs::remove_dir_all(&project).expect("empty the last run's Godot project");
+    }
+    std::fs::create_dir_all(&project).expect("Godot project folder");
+    copy_dir(&repo().join("tools/godot"), &project);
     for name in SPECIES {
-        std::fs::copy(glb(name), project.path().join(format!("{name}.glb"))).unwrap();
+        std::fs::copy(glb(name), project.join(format!("{name}.glb"))).unwrap();
     }
     let start = Instant::now();
-    let endings = import_until_complete(project.path());
+    let endings = import_until_complete(&project);
     let import_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
-    let results = check(project.path());
+    let results = check(&project);
     let check_s = start.elapsed().as_secs_f64();
     let _ = writeln!(
         std::io::stderr(),
@@ -141,7 +144,6 @@ fn run_godot() -> GodotRun {
         results,
         import_s,
         check_s,
-        _project: project,
     }
 }
 

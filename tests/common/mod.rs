@@ -83,15 +83,22 @@ pub fn assert_success(out: &Output, what: impl std::fmt::Debug) {
     );
 }
 
-/// Builds every bundled species once into a temporary folder and returns it.
+/// Builds every bundled species once per test binary into a folder of its own in the target's
+/// temporary directory (emptied first) and returns it. Not a `TempDir`: kept in a static, which
+/// is never dropped, one was left behind by every test binary of every run.
 pub fn built() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let dir = tempfile::tempdir().expect("temp dir");
-        run_ok(florigen().args(["build", "-o"]).arg(dir.path()));
+        let exe = std::env::current_exe().expect("the test binary's path");
+        let binary = exe.file_stem().expect("a file name").to_string_lossy();
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("built-{binary}"));
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).expect("empty the last run's build");
+        }
+        std::fs::create_dir_all(&dir).expect("build folder");
+        run_ok(florigen().args(["build", "-o"]).arg(&dir));
         dir
     })
-    .path()
 }
 
 pub fn glb(name: &str) -> PathBuf {
